@@ -1,0 +1,14 @@
+"""User-facing errors: one exception type whose message names the file and the problem."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+class MarisError(Exception):
+    """A problem with user input (file, config, name) reported as one clear line by the CLI."""
+
+    def __init__(self, problem: str, path: str | Path | None = None):
+        self.path = None if path is None else Path(path)
+        self.problem = problem
+        super().__init__(f"{path}: {problem}" if path is not None else problem)

@@ -1,0 +1,1 @@
+"""maris_vision.perception"""
