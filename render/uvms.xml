@@ -55,6 +55,10 @@
     <!-- Displaced volume (m^3) and centre of buoyancy in the vehicle frame (m): 1 % positive buoyancy. -->
     <numeric name="buoyancy/volume_m3" data="0.2171"/>
     <numeric name="buoyancy/center" data="0 0 0.10"/>
+    <!-- Lens distortion of each camera behind its flat port (OpenCV plumb_bob k1 k2 p1 p2 k3): MuJoCo
+         renders pinhole images, maris_vision.render.lens distorts them; calib/maris_stereo.yaml holds the same. -->
+    <numeric name="camera/cam_left/distortion" data="0.092 -0.061 0.0005 -0.0004 0.012"/>
+    <numeric name="camera/cam_right/distortion" data="0.088 -0.055 -0.0003 0.0006 0.010"/>
   </custom>
 
   <worldbody>

@@ -1,0 +1,31 @@
+# The two commands: `make demo` (the main job) and `make test`. Both create .venv on first use.
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+export MUJOCO_GL ?= egl
+export PYOPENGL_PLATFORM ?= egl
+
+.PHONY: demo test test-all bench env clean
+
+$(STAMP): pyproject.toml scripts/setup-env
+	bash scripts/setup-env
+
+env: $(STAMP)
+
+# Main job (until the closed loop exists): the default scene in every water class, one contact sheet.
+demo: $(STAMP)
+	$(VENV)/bin/maris render --contact-sheet --out out/contact_sheet.png
+
+# CI's test run: everything but tests marked slow, on both cores.
+test: $(STAMP)
+	$(PY) -m pytest -m "not slow" -n 2 -q
+
+test-all: $(STAMP)
+	$(PY) -m pytest -n 2 -q
+
+# Measured figures, written to docs/benchmarks.md with the command and the machine.
+bench: $(STAMP)
+	$(VENV)/bin/maris bench --out docs/benchmarks.md
+
+clean:
+	rm -rf out .pytest_cache
