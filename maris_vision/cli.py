@@ -1,0 +1,96 @@
+"""The `maris` command: render, calibrate, benchmark.
+
+Every user-facing failure (missing file, unknown name, malformed config) is a `MarisError`, printed
+as one line naming the file and the problem, with exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from pathlib import Path
+
+from maris_vision.errors import MarisError
+
+log = logging.getLogger("maris")
+
+
+def _render(args: argparse.Namespace) -> None:
+    from maris_vision.render import scene
+
+    if args.contact_sheet:
+        out = Path(args.out or "out/contact_sheet.png")
+        if out.suffix.lower() != ".png":
+            out = out / "contact_sheet.png"
+        scene.write_contact_sheet(out, world=args.world, objects=args.objects, seed=args.seed, lighting=args.lighting)
+        print(f"contact sheet: {out}")
+        return
+    if not args.out:
+        raise MarisError("--out DIR is required (or use --contact-sheet)")
+    written = scene.render_view(
+        Path(args.out), world=args.world, water=args.water, objects=args.objects, seed=args.seed, lighting=args.lighting
+    )
+    print(f"wrote {len(written)} files to {args.out}")
+
+
+def _calib(args: argparse.Namespace) -> None:
+    from maris_vision.calib import underwater
+
+    report = underwater.calibrate_underwater(
+        out=Path(args.out), water=args.water, views=args.views, seed=args.seed, world=args.world
+    )
+    print(report.summary())
+
+
+def _bench(args: argparse.Namespace) -> None:
+    from maris_vision import bench
+
+    bench.run(Path(args.out), frames=args.frames)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of `maris` and its sub-commands."""
+    parser = argparse.ArgumentParser(prog="maris", description=__doc__.splitlines()[0])
+    parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    render = sub.add_parser("render", help="render one stereo view, or the contact sheet of the default scene")
+    render.add_argument("--world", default="pool", help="world name under render/worlds/ or a path (default: pool)")
+    render.add_argument("--water", default="coastal", help="water class (clear, coastal, turbid, extreme) or a YAML path")
+    render.add_argument("--objects", nargs="+", default=["pipe_orange"], help="object names or mesh paths")
+    render.add_argument("--seed", type=int, default=0)
+    render.add_argument("--lighting", choices=("static", "dynamic"), default="static")
+    render.add_argument("--out", help="output directory (a .png path with --contact-sheet)")
+    render.add_argument("--contact-sheet", action="store_true", help="the default scene in every water class, one picture")
+    render.set_defaults(func=_render)
+
+    calib = sub.add_parser("calib", help="calibrate the rig from rendered underwater ChArUco views")
+    calib.add_argument("--out", default="out/calib", help="directory for the rig file, camera_info and report")
+    calib.add_argument("--water", default="coastal")
+    calib.add_argument("--world", default="pool")
+    calib.add_argument("--views", type=int, default=30, help="board poses to render")
+    calib.add_argument("--seed", type=int, default=0)
+    calib.set_defaults(func=_calib)
+
+    bench = sub.add_parser("bench", help="measure rendering throughput and write docs/benchmarks.md")
+    bench.add_argument("--out", default="docs/benchmarks.md")
+    bench.add_argument("--frames", type=int, default=40)
+    bench.set_defaults(func=_bench)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the `maris` console script."""
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    try:
+        args.func(args)
+    except MarisError as exc:
+        print(f"maris: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,196 @@
+"""The stereo renderer: both cameras' raw (turbid, distorted) images with exact ground truth.
+
+One `render` call returns, for the left and right camera, the raw RGB as the camera sees it (water
+image formation on the clean MuJoCo render, then lens distortion), planar depth in metres and an
+instance segmentation, all in the raw (distorted) image geometry, plus the robot state.
+
+Segmentation labels: 0 is the static world (floor, walls, clutter), k >= 1 is the k-th object of
+the world, and ROBOT_LABEL_BASE + i is the i-th body of the robot in `UVMSModel.link_names` order
+(i = 0 is the vehicle hull; arm and gripper links follow).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from maris_vision.geometry import invert_T, make_T, optical_from_mjcam, transform_points
+from maris_vision.render import optics
+from maris_vision.render.camera import CameraRenderer, CleanImages
+from maris_vision.render.lens import DistortionMaps
+from maris_vision.render.water import WaterParams
+from maris_vision.render.world import World
+from maris_vision.rig import StereoRig, rig_from_model
+from maris_vision.robot import ARM_JOINTS, FINGER_JOINTS, UVMSModel
+
+ROBOT_LABEL_BASE = 1000
+SIDES = ("left", "right")
+LIGHTING_MODES = ("static", "dynamic")
+
+
+@dataclass
+class RobotState:
+    """What the robot reports at acquisition: vehicle pose, joint angles (arm then fingers), stamp."""
+
+    T_world_vehicle: NDArray[np.float64]
+    joint_names: tuple[str, ...]
+    joint_angles: NDArray[np.float64]
+    stamp_ns: int
+
+
+@dataclass
+class CameraFrame:
+    """One camera's raw image and its ground truth, in the raw (distorted) image geometry."""
+
+    rgb: NDArray[np.uint8]
+    depth: NDArray[np.float32]  # planar z (m); inf where nothing is seen
+    labels: NDArray[np.int32]  # see the module docstring
+    T_world_cam: NDArray[np.float64]  # optical frame
+
+
+@dataclass
+class StereoFrame:
+    """Left and right camera frames rendered at the same instant, with the robot state."""
+
+    left: CameraFrame
+    right: CameraFrame
+    robot: RobotState
+    time_s: float
+
+    def camera(self, side: str) -> CameraFrame:
+        """The frame of 'left' or 'right'."""
+        return self.left if side == "left" else self.right
+
+
+def geom_labels(model: mujoco.MjModel, world: World, robot: UVMSModel) -> NDArray[np.int32]:
+    """Segmentation label of every model geom (static world 0, objects k, robot bodies 1000 + i)."""
+    body_label = {name: ROBOT_LABEL_BASE + i for i, name in enumerate(robot.link_names)}
+    body_label.update({inst.body_name: inst.k for inst in world.objects})
+    labels = np.zeros(model.ngeom + 1, dtype=np.int32)  # the extra last entry labels "no geom" (-1)
+    for g in range(model.ngeom):
+        body = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, model.geom_bodyid[g])
+        labels[g] = body_label.get(body, 0)
+    return labels
+
+
+def arm_mask(labels: NDArray[np.int32]) -> NDArray[np.bool_]:
+    """Pixels of the arm and gripper (every robot body but the vehicle hull)."""
+    return labels > ROBOT_LABEL_BASE
+
+
+class StereoRenderer:
+    """Renders the world's stereo pair with water optics and lens distortion, deterministically from a seed."""
+
+    def __init__(
+        self,
+        world: World,
+        water: WaterParams | None,
+        seed: int = 0,
+        lighting: str = "static",
+        depth_below_surface_m: float = 10.0,
+    ):
+        if lighting not in LIGHTING_MODES:
+            raise ValueError(f"lighting must be one of {LIGHTING_MODES}, not {lighting!r}")
+        self.world, self.water, self.seed, self.lighting = world, water, seed, lighting
+        self.depth_below_surface_m = depth_below_surface_m
+        self.model = world.model
+        self.rig: StereoRig = rig_from_model(world.robot_xml)
+        self.robot = UVMSModel(world.robot_xml)
+        width, height = self.rig.size
+        self._camera = CameraRenderer(self.model, width, height)
+        self._camera_ids = {side: self._camera.camera_id(f"cam_{side}") for side in SIDES}
+        self._labels = geom_labels(self.model, world, self.robot)
+        self._lens = {side: DistortionMaps.from_camera(self.rig.K(side), self.rig.D(side), width, height) for side in SIDES}
+        self._imaging = {side: optics.WaterImaging(self.rig.K(side), width, height) for side in SIDES}
+        self._joint_qpos = np.array(
+            [self.model.jnt_qposadr[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in ARM_JOINTS + FINGER_JOINTS]
+        )
+        self._vehicle_body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "vehicle")
+        self._light_ids = [
+            i for i in range(self.model.nlight) if self.model.light_bodyid[i] == self._vehicle_body
+        ]
+        self._light_pos0 = self.model.light_pos.copy()
+        self._light_dir0 = self.model.light_dir.copy()
+        self._light_diffuse0 = self.model.light_diffuse.copy()
+
+    def render(self, data: mujoco.MjData, frame_index: int = 0) -> StereoFrame:
+        """Render both cameras for the state in `data`; `frame_index` keys every random draw."""
+        rng = np.random.default_rng([self.seed, frame_index])
+        gain = self._apply_dynamic_lighting(data)
+        T_world_vehicle = make_T(data.xmat[self._vehicle_body].reshape(3, 3), data.xpos[self._vehicle_body])
+        snow = None
+        if self.water is not None:
+            snow = optics.sample_marine_snow(rng, self.water, volume=optics.SNOW_VOLUME_VEHICLE)
+        frames = {side: self._render_camera(data, side, T_world_vehicle, rng, snow, gain) for side in SIDES}
+        robot = RobotState(
+            T_world_vehicle=T_world_vehicle,
+            joint_names=ARM_JOINTS + FINGER_JOINTS,
+            joint_angles=data.qpos[self._joint_qpos].copy(),
+            stamp_ns=int(round(data.time * 1e9)),
+        )
+        return StereoFrame(left=frames["left"], right=frames["right"], robot=robot, time_s=float(data.time))
+
+    def _render_camera(self, data, side, T_world_vehicle, rng, snow, gain) -> CameraFrame:
+        clean = self.render_clean(data, side)
+        T_world_cam = self.camera_pose(data, side)
+        labels = self._labels[clean.geom_id]
+        rgb = clean.rgb
+        if self.water is not None:
+            T_cam_world = invert_T(T_world_cam)
+            lights = [self._spotlight_in_camera(data, i, T_cam_world) for i in self._light_ids]
+            snow_cam = None
+            if snow is not None:
+                points_vehicle, sizes = snow
+                points_cam = transform_points(T_cam_world @ T_world_vehicle, points_vehicle)
+                snow_cam = (points_cam, sizes)
+            sun = optics.SunRays(depth_below_surface_m=self.depth_below_surface_m, t=float(data.time)) if self.lighting == "dynamic" else None
+            rgb = self._imaging[side].apply(clean.rgb, clean.depth, self.water, lights, rng, snow=snow_cam, light_gain=gain, sun=sun, noise=False)
+        lens = self._lens[side]
+        rgb = lens.apply(rgb, "linear")
+        if self.water is not None:
+            rgb = optics.add_sensor_noise(rgb, rng, self.water)
+        return CameraFrame(
+            rgb=rgb,
+            depth=lens.apply(clean.depth, "nearest"),
+            labels=lens.apply(labels, "nearest"),
+            T_world_cam=T_world_cam,
+        )
+
+    def render_clean(self, data: mujoco.MjData, side: str) -> CleanImages:
+        """MuJoCo's pinhole render of one camera, before water and lens (the benchmark's baseline)."""
+        return self._camera.render(data, self._camera_ids[side])
+
+    def camera_pose(self, data: mujoco.MjData, side: str) -> NDArray[np.float64]:
+        """World pose of a camera's optical frame for the state in `data` (after mj_forward)."""
+        cam = self._camera_ids[side]
+        return optical_from_mjcam(make_T(data.cam_xmat[cam].reshape(3, 3), data.cam_xpos[cam]))
+
+    def _spotlight_in_camera(self, data, light_id: int, T_cam_world) -> optics.SpotLight:
+        position = transform_points(T_cam_world, data.light_xpos[light_id])[0]
+        direction = T_cam_world[:3, :3] @ data.light_xdir[light_id]
+        return optics.SpotLight(
+            position=position,
+            direction=direction / np.linalg.norm(direction),
+            cutoff_deg=float(self.model.light_cutoff[light_id]),
+            exponent=float(self.model.light_exponent[light_id]),
+        )
+
+    def _apply_dynamic_lighting(self, data: mujoco.MjData) -> float:
+        """Move and flicker the vehicle lamps (dynamic mode); returns the image gain of the flicker."""
+        if self.lighting != "dynamic":
+            return 1.0
+        gain = 1.0
+        for k, i in enumerate(self._light_ids):
+            gain, dpos, ddir = optics.dynamic_light_state(self.seed * 1000 + k, float(data.time))
+            self.model.light_pos[i] = self._light_pos0[i] + dpos
+            direction = self._light_dir0[i] + ddir
+            self.model.light_dir[i] = direction / np.linalg.norm(direction)
+        mujoco.mj_camlight(self.model, data)
+        return gain
+
+    def close(self) -> None:
+        """Release the GL context."""
+        self._camera.close()
