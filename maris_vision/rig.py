@@ -109,8 +109,8 @@ class StereoRig:
             raise MarisError("rig file not found", path)
         try:
             fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)
-        except cv2.error as exc:
-            raise MarisError(f"not a readable OpenCV FileStorage file ({exc.err.strip()})", path) from exc
+        except (cv2.error, SystemError) as exc:  # cv2 wraps its parse error in a SystemError
+            raise MarisError("not a readable OpenCV FileStorage YAML file (parse error)", path) from exc
         if not fs.isOpened():
             raise MarisError("not a readable OpenCV FileStorage file", path)
         fields: dict = {}
@@ -121,7 +121,10 @@ class StereoRig:
             fields[key] = int(node.real())
         for key, shape in _MATRIX_SHAPES.items():
             node = fs.getNode(key)
-            mat = None if node.empty() else node.mat()
+            try:
+                mat = None if node.empty() else node.mat()
+            except cv2.error as exc:
+                raise MarisError(f"field {key!r} is not a valid matrix (rows x cols != data length)", path) from exc
             if mat is None:
                 raise MarisError(f"missing matrix field {key!r}", path)
             if mat.size != int(np.prod(shape)):
