@@ -19,10 +19,10 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from maris_vision.render.scene import DEFAULT_ARM_POSTURE, DEFAULT_FINGERS, build_default_world, pose_arm
+from maris_vision.render.scene import DEFAULT_ARM_POSTURE, DEFAULT_FINGERS, build_default_world
 from maris_vision.render.stereo import SIDES, StereoRenderer
 from maris_vision.render.water import WATER_CLASSES, load_water_class
-from maris_vision.render.world import make_data
+from maris_vision.render.world import make_data, set_joint_angles
 
 log = logging.getLogger(__name__)
 
@@ -52,7 +52,7 @@ def measure_rendering(frames: int) -> list[Throughput]:
     """Throughput of the clean render (baseline) and of the full raw-image pipeline per water class."""
     world = build_default_world()
     data = make_data(world)
-    pose_arm(world, data, DEFAULT_ARM_POSTURE | DEFAULT_FINGERS)
+    set_joint_angles(world.model, data, DEFAULT_ARM_POSTURE | DEFAULT_FINGERS)
     renderer = StereoRenderer(world, None, seed=0)
     results = []
     try:

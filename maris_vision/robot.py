@@ -23,6 +23,8 @@ from maris_vision.paths import UVMS_XML
 ARM_JOINTS = ("j1", "j2", "j3", "j4", "j5", "j6", "j7")
 FINGER_JOINTS = tuple(f"finger_{f}_j{i}" for f in "abc" for i in (1, 2))
 CAMERAS = ("cam_left", "cam_right")
+# Arm folded under the hull, out of the cameras' view and clear of a floor 1.4 m below the vehicle.
+STOWED_POSTURE = {"j1": 0.0, "j2": -1.4, "j3": 0.0, "j4": 2.2, "j5": 0.0, "j6": 1.5, "j7": 0.0}
 
 
 def pin_q_from_mj_qpos(qpos: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -11,13 +11,12 @@ import logging
 from pathlib import Path
 
 import cv2
-import mujoco
 import numpy as np
 
 from maris_vision.geometry import make_T, rotation_about_axis
 from maris_vision.render.stereo import SIDES, StereoFrame, StereoRenderer
 from maris_vision.render.water import WATER_CLASSES, load_water_class
-from maris_vision.render.world import ObjectPlacement, World, build_world, make_data
+from maris_vision.render.world import ObjectPlacement, World, build_world, make_data, set_joint_angles
 from maris_vision.objects import load_object
 
 log = logging.getLogger(__name__)
@@ -47,19 +46,11 @@ def build_default_world(world: str = "pool", objects: list[str] | None = None, s
     return build_world(world, objects=default_placements(objects or ["pipe_orange"], seed), seed=seed)
 
 
-def pose_arm(world: World, data: mujoco.MjData, posture: dict[str, float]) -> None:
-    """Set named joint angles in `data` and update kinematics."""
-    for name, angle in posture.items():
-        joint = mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_JOINT, name)
-        data.qpos[world.model.jnt_qposadr[joint]] = angle
-    mujoco.mj_forward(world.model, data)
-
-
 def render_default(world: World, water: str | None, seed: int, lighting: str = "static") -> StereoFrame:
     """One stereo frame of `world` with the default arm posture in a water class sampled with `seed`."""
     params = None if water is None else load_water_class(water).sample(np.random.default_rng(seed))
     data = make_data(world)
-    pose_arm(world, data, DEFAULT_ARM_POSTURE | DEFAULT_FINGERS)
+    set_joint_angles(world.model, data, DEFAULT_ARM_POSTURE | DEFAULT_FINGERS)
     renderer = StereoRenderer(world, params, seed=seed, lighting=lighting)
     try:
         return renderer.render(data, frame_index=0)
