@@ -11,6 +11,7 @@ the world, and ROBOT_LABEL_BASE + i is the i-th body of the robot in `UVMSModel.
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import mujoco
@@ -105,6 +106,7 @@ class StereoRenderer:
         self._labels = geom_labels(self.model, world, self.robot)
         self._lens = {side: DistortionMaps.from_camera(self.rig.K(side), self.rig.D(side), width, height) for side in SIDES}
         self._imaging = {side: optics.WaterImaging(self.rig.K(side), width, height) for side in SIDES}
+        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="stereo-post")
         self._joint_qpos = np.array(
             [self.model.jnt_qposadr[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in ARM_JOINTS + FINGER_JOINTS]
         )
@@ -114,7 +116,6 @@ class StereoRenderer:
         ]
         self._light_pos0 = self.model.light_pos.copy()
         self._light_dir0 = self.model.light_dir.copy()
-        self._light_diffuse0 = self.model.light_diffuse.copy()
 
     def render(self, data: mujoco.MjData, frame_index: int = 0) -> StereoFrame:
         """Render both cameras for the state in `data`; `frame_index` keys every random draw."""
@@ -124,7 +125,15 @@ class StereoRenderer:
         snow = None
         if self.water is not None:
             snow = optics.sample_marine_snow(rng, self.water, volume=optics.SNOW_VOLUME_VEHICLE)
-        frames = {side: self._render_camera(data, side, T_world_vehicle, rng, snow, gain) for side in SIDES}
+        # Each camera's post-processing (numpy/cv2, which release the GIL) overlaps the next camera's
+        # GL render; every camera gets its own child generator so the bytes do not depend on timing.
+        cam_rngs = dict(zip(SIDES, rng.spawn(len(SIDES))))
+        cleans = {}
+        pending = {}
+        for side in SIDES:
+            cleans[side] = self.render_clean(data, side)
+            pending[side] = self._pool.submit(self._finish_camera, data, side, cleans[side], T_world_vehicle, cam_rngs[side], snow, gain)
+        frames = {side: pending[side].result() for side in SIDES}
         robot = RobotState(
             T_world_vehicle=T_world_vehicle,
             joint_names=ARM_JOINTS + FINGER_JOINTS,
@@ -133,25 +142,26 @@ class StereoRenderer:
         )
         return StereoFrame(left=frames["left"], right=frames["right"], robot=robot, time_s=float(data.time))
 
-    def _render_camera(self, data, side, T_world_vehicle, rng, snow, gain) -> CameraFrame:
-        clean = self.render_clean(data, side)
+    def _finish_camera(self, data, side, clean: CleanImages, T_world_vehicle, rng, snow, gain) -> CameraFrame:
+        """Water, lens and noise on one camera's clean render."""
         T_world_cam = self.camera_pose(data, side)
         labels = self._labels[clean.geom_id]
         rgb = clean.rgb
         if self.water is not None:
             T_cam_world = invert_T(T_world_cam)
             lights = [self._spotlight_in_camera(data, i, T_cam_world) for i in self._light_ids]
-            snow_cam = None
-            if snow is not None:
-                points_vehicle, sizes = snow
-                points_cam = transform_points(T_cam_world @ T_world_vehicle, points_vehicle)
-                snow_cam = (points_cam, sizes)
-            sun = optics.SunRays(depth_below_surface_m=self.depth_below_surface_m, t=float(data.time)) if self.lighting == "dynamic" else None
-            rgb = self._imaging[side].apply(clean.rgb, clean.depth, self.water, lights, rng, snow=snow_cam, light_gain=gain, sun=sun, noise=False)
+            snow_cam = None if snow is None else snow.transformed(T_cam_world @ T_world_vehicle)
+            sun = None
+            if self.lighting == "dynamic":
+                down_cam = T_cam_world[:3, :3] @ np.array([0.0, 0.0, -1.0])
+                sun = optics.SunRays(self.depth_below_surface_m, t=float(data.time), seed=self.seed, down_cam=tuple(down_cam))
+            rgb = self._imaging[side].apply(
+                clean.rgb, clean.depth, self.water, lights, rng, snow=snow_cam, light_gain=gain, sun=sun, noise=False
+            )
         lens = self._lens[side]
         rgb = lens.apply(rgb, "linear")
         if self.water is not None:
-            rgb = optics.add_sensor_noise(rgb, rng, self.water)
+            rgb = optics.add_sensor_noise(rgb, rng)  # on the sensor's pixels, after the lens
         return CameraFrame(
             rgb=rgb,
             depth=lens.apply(clean.depth, "nearest"),
@@ -176,6 +186,8 @@ class StereoRenderer:
             direction=direction / np.linalg.norm(direction),
             cutoff_deg=float(self.model.light_cutoff[light_id]),
             exponent=float(self.model.light_exponent[light_id]),
+            intensity=float(np.mean(self.model.light_diffuse[light_id])),
+            attenuation=tuple(float(a) for a in self.model.light_attenuation[light_id]),
         )
 
     def _apply_dynamic_lighting(self, data: mujoco.MjData) -> float:
@@ -192,5 +204,6 @@ class StereoRenderer:
         return gain
 
     def close(self) -> None:
-        """Release the GL context."""
+        """Release the GL context and the post-processing thread."""
+        self._pool.shutdown()
         self._camera.close()

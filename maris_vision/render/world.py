@@ -91,6 +91,7 @@ class World:
     seed: int
     vehicle_pose: NDArray[np.float64]  # T_world_vehicle at qpos0
     world_path: Path
+    robot_xml: Path = UVMS_XML  # the robot file, for Pinocchio and the true rig
 
 
 def list_worlds() -> list[str]:
@@ -138,7 +139,7 @@ def build_world(
     ]
     spec = _attach_robot(spec, robot_xml, T_world_vehicle)
     model = _compile(spec, path, robot_xml)
-    return World(spec, model, path.stem, instances, seed, T_world_vehicle, path)
+    return World(spec, model, path.stem, instances, seed, T_world_vehicle, path, Path(robot_xml))
 
 
 def make_data(world: World) -> mujoco.MjData:
