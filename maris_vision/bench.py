@@ -10,9 +10,11 @@ from __future__ import annotations
 
 import datetime
 import logging
+import multiprocessing as mp
 import os
 import platform
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -22,21 +24,21 @@ import numpy as np
 from maris_vision.render.scene import DEFAULT_ARM_POSTURE, DEFAULT_FINGERS, build_default_world
 from maris_vision.render.stereo import SIDES, StereoRenderer
 from maris_vision.render.water import WATER_CLASSES, load_water_class
-from maris_vision.render.world import make_data, set_joint_angles
+from maris_vision.render.world import World, make_data, set_joint_angles
 
 log = logging.getLogger(__name__)
 
 
 @dataclass
 class Throughput:
-    """Stereo frames per second and milliseconds per stereo frame (median over the run)."""
+    """Stereo frames per second over a run, and the median milliseconds per stereo frame."""
 
     name: str
     fps: float
     ms_median: float
 
 
-def _time(fn, frames: int) -> Throughput:
+def _time(name: str, fn: Callable[[int], object], frames: int) -> Throughput:
     fn(0)  # warm-up: first-frame allocations and texture uploads
     times = []
     start = time.perf_counter()
@@ -45,35 +47,60 @@ def _time(fn, frames: int) -> Throughput:
         fn(i)
         times.append(time.perf_counter() - t0)
     total = time.perf_counter() - start
-    return Throughput(name="", fps=frames / total, ms_median=1000 * float(np.median(times)))
+    return Throughput(name=name, fps=frames / total, ms_median=1000 * float(np.median(times)))
 
 
-def measure_rendering(frames: int) -> list[Throughput]:
-    """Throughput of the clean render (baseline) and of the full raw-image pipeline per water class."""
+def _default_scene() -> tuple[World, mujoco.MjData]:
     world = build_default_world()
     data = make_data(world)
     set_joint_angles(world.model, data, DEFAULT_ARM_POSTURE | DEFAULT_FINGERS)
-    renderer = StereoRenderer(world, None, seed=0)
-    results = []
-    try:
-        def clean(i: int) -> None:
-            for side in SIDES:
-                renderer.render_clean(data, side)
+    return world, data
 
-        results.append(_named(_time(clean, frames), "MuJoCo clean render only (baseline)"))
+
+def measure_rendering(frames: int) -> list[Throughput]:
+    """Single-process figures: the clean render (baseline) and the full pipeline per water class."""
+    world, data = _default_scene()
+    renderer = StereoRenderer(world, None, seed=0)
+    try:
+        results = [_time("MuJoCo clean render only (baseline)", lambda i: [renderer.render_clean(data, s) for s in SIDES], frames)]
         for water in WATER_CLASSES:
             renderer.water = load_water_class(water).sample(np.random.default_rng(0))
-            results.append(_named(_time(lambda i: renderer.render(data, frame_index=i), frames), f"full pipeline, {water}"))
+            results.append(_time(f"full pipeline, {water}", lambda i: renderer.render(data, frame_index=i), frames))
         renderer.lighting = "dynamic"
-        results.append(_named(_time(lambda i: renderer.render(data, frame_index=i), frames), f"full pipeline, {water}, dynamic lighting"))
+        results.append(_time(f"full pipeline, {water}, dynamic lighting", lambda i: renderer.render(data, frame_index=i), frames))
     finally:
         renderer.close()
     return results
 
 
-def _named(t: Throughput, name: str) -> Throughput:
-    t.name = name
-    return t
+def _render_worker(water: str, frames: int, barrier, results) -> None:
+    """One process of the parallel measurement: its own world, GL context and renderer."""
+    # One rasteriser thread per process: the processes themselves fill the cores.
+    os.environ["LP_NUM_THREADS"] = "1"
+    world, data = _default_scene()
+    renderer = StereoRenderer(world, load_water_class(water).sample(np.random.default_rng(0)), seed=0)
+    renderer.render(data, frame_index=0)
+    barrier.wait()
+    start = time.perf_counter()
+    for i in range(1, frames + 1):
+        renderer.render(data, frame_index=i)
+    results.put(time.perf_counter() - start)
+    renderer.close()
+
+
+def measure_parallel(frames: int, water: str = "turbid", processes: int | None = None) -> Throughput:
+    """Machine throughput: one renderer per core, all running at once (how datasets are generated)."""
+    processes = processes or os.cpu_count() or 1
+    ctx = mp.get_context("spawn")  # GL contexts must not be inherited through fork
+    barrier, results = ctx.Barrier(processes), ctx.Queue()
+    workers = [ctx.Process(target=_render_worker, args=(water, frames, barrier, results)) for _ in range(processes)]
+    for w in workers:
+        w.start()
+    elapsed = [results.get(timeout=600) for _ in workers]
+    for w in workers:
+        w.join()
+    fps = processes * frames / max(elapsed)
+    return Throughput(name=f"full pipeline, {water}, {processes} processes", fps=fps, ms_median=1000 * max(elapsed) / frames)
 
 
 def machine_description() -> str:
@@ -111,6 +138,7 @@ def write_section(page: Path, key: str, body: str) -> None:
 def run(out: Path, frames: int = 40) -> None:
     """Measure and write the benchmark sections of the page."""
     results = measure_rendering(frames)
+    results.append(measure_parallel(frames))
     baseline = results[0]
     lines = [
         "## Rendering throughput (issue 2)",
@@ -118,10 +146,12 @@ def run(out: Path, frames: int = 40) -> None:
         f"Command: `make bench` (`maris bench --frames {frames}`), {datetime.date.today().isoformat()}.  ",
         f"Machine: {machine_description()}.",
         "",
-        "Default scene (pool, orange pipe, arm in view), both cameras 640x480, one process. The full pipeline",
+        "Default scene (pool, orange pipe, arm in view), both cameras 640x480 with 4x MSAA. The full pipeline",
         "is MuJoCo colour+depth+segmentation, water image formation, spotlight path attenuation, forward",
         "scatter, marine snow, vignetting, lens distortion of RGB/depth/labels and sensor noise. Target: >= 8",
-        "stereo frames/s.",
+        "stereo frames/s on this machine: the machine's throughput is the last row (one renderer process per",
+        "core, as `maris dataset generate --workers` runs); the other rows are one process (latency).",
+        "The ms column of the parallel row is wall time per frame in each process.",
         "",
         "| pipeline | stereo frames/s | ms per stereo frame (median) | time vs baseline |",
         "| --- | ---: | ---: | ---: |",

@@ -124,7 +124,7 @@ def calibrate_stereo(
         img_r.append(det_r.image_points[i_r])
     if len(obj) < 3:
         raise MarisError(f"only {len(obj)} board views seen by both cameras; stereo calibration needs 3")
-    rms, _, _, _, _, R, T, _, _, per_view = cv2.stereoCalibrateExtended(
+    rms, _, _, _, _, R, T, _, _, _, _, per_view = cv2.stereoCalibrateExtended(
         obj, img_l, img_r, left.K, left.D, right.K, right.D, size, None, None,
         flags=cv2.CALIB_FIX_INTRINSIC,
     )  # fmt: skip

@@ -64,10 +64,12 @@ class CameraRenderer:
             self.model, data, self._option, self._perturb, self._camera, mujoco.mjtCatBit.mjCAT_ALL, self._scene
         )
         mujoco.mjr_render(self._viewport, self._scene, self._context)
-        mujoco.mjr_readPixels(self._rgb, self._zbuf, self._viewport, self._context)
+        mujoco.mjr_readPixels(self._rgb, None, self._viewport, self._context)
         rgb = np.flipud(self._rgb).copy()
-        depth = self._linear_depth(np.flipud(self._zbuf))
         geom_id = self._render_segmentation()
+        # Depth comes from the segmentation pass, so both are sampled at the same point of each pixel
+        # (the colour pass is antialiased; its resolved depth would disagree on silhouettes).
+        depth = self._linear_depth(np.flipud(self._zbuf))
         return CleanImages(rgb=rgb, depth=depth, geom_id=geom_id)
 
     def _linear_depth(self, zbuf: NDArray[np.float32]) -> NDArray[np.float32]:
@@ -78,22 +80,22 @@ class CameraRenderer:
         return depth.astype(np.float32, copy=False)
 
     def _render_segmentation(self) -> NDArray[np.int32]:
-        """Model geom index per pixel (-1: none), from MuJoCo's id-colour segmentation pass."""
+        """Model geom index per pixel (-1: none), from MuJoCo's id-colour pass (its depth goes to _zbuf)."""
         flags = self._scene.flags
         flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = 1
         try:
             mujoco.mjr_render(self._viewport, self._scene, self._context)
-            mujoco.mjr_readPixels(self._seg, None, self._viewport, self._context)
+            mujoco.mjr_readPixels(self._seg, self._zbuf, self._viewport, self._context)
         finally:
             flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = 0
         seg = np.flipud(self._seg)
         scene_index = seg[..., 0].astype(np.int32) | (seg[..., 1].astype(np.int32) << 8) | (seg[..., 2].astype(np.int32) << 16)
-        # Scene geom k is drawn with id colour k+1; map scene geoms back to model geoms.
+        # A scene geom is drawn with id colour segid + 1 (0: nothing); map those back to model geoms.
         lookup = np.full(self._scene.ngeom + 1, -1, dtype=np.int32)
         for k in range(self._scene.ngeom):
             geom = self._scene.geoms[k]
-            if geom.objtype == mujoco.mjtObj.mjOBJ_GEOM:
-                lookup[k + 1] = geom.objid
+            if geom.objtype == mujoco.mjtObj.mjOBJ_GEOM and geom.segid >= 0:
+                lookup[geom.segid + 1] = geom.objid
         return lookup[np.clip(scene_index, 0, self._scene.ngeom)]
 
     def close(self) -> None:
