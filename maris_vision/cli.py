@@ -43,6 +43,16 @@ def _calib(args: argparse.Namespace) -> None:
     print(report.summary())
 
 
+def _rig(args: argparse.Namespace) -> None:
+    from maris_vision.rig import StereoRig
+
+    rig = StereoRig.load(args.path)
+    print(
+        f"{args.path}: {rig.image_width}x{rig.image_height}, baseline {rig.baseline_m * 1000:.2f} mm, "
+        f"fx {rig.K1[0, 0]:.2f} / {rig.K2[0, 0]:.2f} px, D1 {rig.D1.round(5).tolist()}, D2 {rig.D2.round(5).tolist()}"
+    )
+
+
 def _bench(args: argparse.Namespace) -> None:
     from maris_vision import bench
 
@@ -73,6 +83,10 @@ def build_parser() -> argparse.ArgumentParser:
     calib.add_argument("--seed", type=int, default=0)
     calib.set_defaults(func=_calib)
 
+    rig = sub.add_parser("rig", help="check a rig file and print its summary")
+    rig.add_argument("path", type=Path)
+    rig.set_defaults(func=_rig)
+
     bench = sub.add_parser("bench", help="measure rendering throughput and write docs/benchmarks.md")
     bench.add_argument("--out", default="docs/benchmarks.md")
     bench.add_argument("--frames", type=int, default=40)
@@ -84,6 +98,7 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the `maris` console script."""
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    logging.getLogger("OpenGL").setLevel(logging.WARNING)  # PyOpenGL announces its optional accelerator
     try:
         args.func(args)
     except MarisError as exc:
