@@ -129,45 +129,46 @@
                     <body name="link7" pos="0 0 0.08">
                       <joint name="j7" class="arm" axis="0 0 1" range="-3.05 3.05" actuatorfrcrange="-30 30"/>
                       <inertial pos="0 0 0.05" mass="1.8" diaginertia="0.004 0.004 0.003"/>
-                      <!-- Palm: a disc carrying three fingers at 120 deg. -->
+                      <!-- Palm: a disc carrying three fingers, a opposing b and c side by side (Barrett-like):
+                           a power grasp wraps a cylinder lying along y, a tripod pinches between the three tips. -->
                       <geom name="palm_geom" class="arm" type="cylinder" pos="0 0 0.05" size="0.06 0.05" material="housing"/>
                       <site name="ee" pos="0 0 0.10" size="0.01" group="5"/>
                       <!-- Grasp frame: where a power-grasped cylinder's axis sits, between the finger pads. -->
-                      <site name="grasp" pos="0 0 0.20" size="0.01" group="5"/>
+                      <site name="grasp" pos="0 0 0.16" size="0.01" group="5"/>
                       <body name="finger_a_proximal" pos="0.045 0 0.10" euler="0 0 0">
-                        <joint name="finger_a_j1" class="finger" axis="0 -1 0" range="-0.6 1.6" actuatorfrcrange="-24 24"/>
-                        <inertial pos="0 0 0.05" mass="0.25" diaginertia="3e-4 3e-4 5e-5"/>
-                        <geom name="finger_a_proximal_geom" class="finger" type="capsule" fromto="0 0 0 0 0 0.10" size="0.016"/>
-                        <body name="finger_a_distal" pos="0 0 0.10">
-                          <joint name="finger_a_j2" class="finger" axis="0 -1 0" range="0 1.8" actuatorfrcrange="-12 12"/>
-                          <inertial pos="0 0 0.035" mass="0.12" diaginertia="8e-5 8e-5 2e-5"/>
-                          <geom name="finger_a_distal_geom" class="finger" type="capsule" fromto="0 0 0 0 0 0.07" size="0.014"/>
-                          <geom name="finger_a_pad" class="finger" type="box" pos="-0.011 0 0.045" size="0.005 0.012 0.025" material="pad"/>
-                          <site name="finger_a_tip" pos="0 0 0.08" size="0.005" group="5"/>
+                        <joint name="finger_a_j1" class="finger" axis="0 -1 0" range="-1.0 1.6" actuatorfrcrange="-31.5 31.5"/>
+                        <inertial pos="0 0 0.06" mass="0.3" diaginertia="4e-4 4e-4 5e-5"/>
+                        <geom name="finger_a_proximal_geom" class="finger" type="capsule" fromto="0 0 0 0 0 0.12" size="0.016"/>
+                        <body name="finger_a_distal" pos="0 0 0.12">
+                          <joint name="finger_a_j2" class="finger" axis="0 -1 0" range="0 1.8" actuatorfrcrange="-13.5 13.5"/>
+                          <inertial pos="0 0 0.045" mass="0.15" diaginertia="1.2e-4 1.2e-4 2e-5"/>
+                          <geom name="finger_a_distal_geom" class="finger" type="capsule" fromto="0 0 0 0 0 0.09" size="0.014"/>
+                          <geom name="finger_a_pad" class="finger" type="box" pos="-0.011 0 0.055" size="0.005 0.012 0.03" material="pad"/>
+                          <site name="finger_a_tip" pos="0 0 0.10" size="0.005" group="5"/>
                         </body>
                       </body>
-                      <body name="finger_b_proximal" pos="-0.0225 0.0389711 0.10" euler="0 0 2.0943951">
-                        <joint name="finger_b_j1" class="finger" axis="0 -1 0" range="-0.6 1.6" actuatorfrcrange="-24 24"/>
-                        <inertial pos="0 0 0.05" mass="0.25" diaginertia="3e-4 3e-4 5e-5"/>
-                        <geom name="finger_b_proximal_geom" class="finger" type="capsule" fromto="0 0 0 0 0 0.10" size="0.016"/>
-                        <body name="finger_b_distal" pos="0 0 0.10">
-                          <joint name="finger_b_j2" class="finger" axis="0 -1 0" range="0 1.8" actuatorfrcrange="-12 12"/>
-                          <inertial pos="0 0 0.035" mass="0.12" diaginertia="8e-5 8e-5 2e-5"/>
-                          <geom name="finger_b_distal_geom" class="finger" type="capsule" fromto="0 0 0 0 0 0.07" size="0.014"/>
-                          <geom name="finger_b_pad" class="finger" type="box" pos="-0.011 0 0.045" size="0.005 0.012 0.025" material="pad"/>
-                          <site name="finger_b_tip" pos="0 0 0.08" size="0.005" group="5"/>
+                      <body name="finger_b_proximal" pos="-0.045 0.035 0.10" euler="0 0 3.1415927">
+                        <joint name="finger_b_j1" class="finger" axis="0 -1 0" range="-1.0 1.6" actuatorfrcrange="-31.5 31.5"/>
+                        <inertial pos="0 0 0.06" mass="0.3" diaginertia="4e-4 4e-4 5e-5"/>
+                        <geom name="finger_b_proximal_geom" class="finger" type="capsule" fromto="0 0 0 0 0 0.12" size="0.016"/>
+                        <body name="finger_b_distal" pos="0 0 0.12">
+                          <joint name="finger_b_j2" class="finger" axis="0 -1 0" range="0 1.8" actuatorfrcrange="-13.5 13.5"/>
+                          <inertial pos="0 0 0.045" mass="0.15" diaginertia="1.2e-4 1.2e-4 2e-5"/>
+                          <geom name="finger_b_distal_geom" class="finger" type="capsule" fromto="0 0 0 0 0 0.09" size="0.014"/>
+                          <geom name="finger_b_pad" class="finger" type="box" pos="-0.011 0 0.055" size="0.005 0.012 0.03" material="pad"/>
+                          <site name="finger_b_tip" pos="0 0 0.10" size="0.005" group="5"/>
                         </body>
                       </body>
-                      <body name="finger_c_proximal" pos="-0.0225 -0.0389711 0.10" euler="0 0 -2.0943951">
-                        <joint name="finger_c_j1" class="finger" axis="0 -1 0" range="-0.6 1.6" actuatorfrcrange="-24 24"/>
-                        <inertial pos="0 0 0.05" mass="0.25" diaginertia="3e-4 3e-4 5e-5"/>
-                        <geom name="finger_c_proximal_geom" class="finger" type="capsule" fromto="0 0 0 0 0 0.10" size="0.016"/>
-                        <body name="finger_c_distal" pos="0 0 0.10">
-                          <joint name="finger_c_j2" class="finger" axis="0 -1 0" range="0 1.8" actuatorfrcrange="-12 12"/>
-                          <inertial pos="0 0 0.035" mass="0.12" diaginertia="8e-5 8e-5 2e-5"/>
-                          <geom name="finger_c_distal_geom" class="finger" type="capsule" fromto="0 0 0 0 0 0.07" size="0.014"/>
-                          <geom name="finger_c_pad" class="finger" type="box" pos="-0.011 0 0.045" size="0.005 0.012 0.025" material="pad"/>
-                          <site name="finger_c_tip" pos="0 0 0.08" size="0.005" group="5"/>
+                      <body name="finger_c_proximal" pos="-0.045 -0.035 0.10" euler="0 0 3.1415927">
+                        <joint name="finger_c_j1" class="finger" axis="0 -1 0" range="-1.0 1.6" actuatorfrcrange="-31.5 31.5"/>
+                        <inertial pos="0 0 0.06" mass="0.3" diaginertia="4e-4 4e-4 5e-5"/>
+                        <geom name="finger_c_proximal_geom" class="finger" type="capsule" fromto="0 0 0 0 0 0.12" size="0.016"/>
+                        <body name="finger_c_distal" pos="0 0 0.12">
+                          <joint name="finger_c_j2" class="finger" axis="0 -1 0" range="0 1.8" actuatorfrcrange="-13.5 13.5"/>
+                          <inertial pos="0 0 0.045" mass="0.15" diaginertia="1.2e-4 1.2e-4 2e-5"/>
+                          <geom name="finger_c_distal_geom" class="finger" type="capsule" fromto="0 0 0 0 0 0.09" size="0.014"/>
+                          <geom name="finger_c_pad" class="finger" type="box" pos="-0.011 0 0.055" size="0.005 0.012 0.03" material="pad"/>
+                          <site name="finger_c_tip" pos="0 0 0.10" size="0.005" group="5"/>
                         </body>
                       </body>
                     </body>
@@ -198,12 +199,12 @@
     <motor name="j5_motor" joint="j5" ctrlrange="-50 50"/>
     <motor name="j6_motor" joint="j6" ctrlrange="-40 40"/>
     <motor name="j7_motor" joint="j7" ctrlrange="-30 30"/>
-    <!-- Finger position servos; torque ranges cap the fingertip force at 150 N (0.16 m / 0.08 m levers). -->
-    <position name="finger_a_j1_servo" joint="finger_a_j1" kp="60" ctrlrange="-0.6 1.6" forcerange="-24 24"/>
-    <position name="finger_a_j2_servo" joint="finger_a_j2" kp="30" ctrlrange="0 1.8" forcerange="-12 12"/>
-    <position name="finger_b_j1_servo" joint="finger_b_j1" kp="60" ctrlrange="-0.6 1.6" forcerange="-24 24"/>
-    <position name="finger_b_j2_servo" joint="finger_b_j2" kp="30" ctrlrange="0 1.8" forcerange="-12 12"/>
-    <position name="finger_c_j1_servo" joint="finger_c_j1" kp="60" ctrlrange="-0.6 1.6" forcerange="-24 24"/>
-    <position name="finger_c_j2_servo" joint="finger_c_j2" kp="30" ctrlrange="0 1.8" forcerange="-12 12"/>
+    <!-- Finger position servos; torque ranges cap the fingertip force at 150 N (0.21 m / 0.09 m levers). -->
+    <position name="finger_a_j1_servo" joint="finger_a_j1" kp="60" ctrlrange="-1.0 1.6" forcerange="-31.5 31.5"/>
+    <position name="finger_a_j2_servo" joint="finger_a_j2" kp="30" ctrlrange="0 1.8" forcerange="-13.5 13.5"/>
+    <position name="finger_b_j1_servo" joint="finger_b_j1" kp="60" ctrlrange="-1.0 1.6" forcerange="-31.5 31.5"/>
+    <position name="finger_b_j2_servo" joint="finger_b_j2" kp="30" ctrlrange="0 1.8" forcerange="-13.5 13.5"/>
+    <position name="finger_c_j1_servo" joint="finger_c_j1" kp="60" ctrlrange="-1.0 1.6" forcerange="-31.5 31.5"/>
+    <position name="finger_c_j2_servo" joint="finger_c_j2" kp="30" ctrlrange="0 1.8" forcerange="-13.5 13.5"/>
   </actuator>
 </mujoco>
