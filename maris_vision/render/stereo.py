@@ -14,6 +14,7 @@ from __future__ import annotations
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
+import cv2
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
@@ -92,12 +93,19 @@ class StereoRenderer:
         seed: int = 0,
         lighting: str = "static",
         depth_below_surface_m: float = 10.0,
+        msaa_samples: int = 0,
+        lens_psf_sigma_px: float = 0.6,
     ):
+        """`msaa_samples` antialiases MuJoCo's colour pass (4 costs ~2x the GL time on a software
+        renderer); by default edges are softened by the lens point-spread function instead, a
+        Gaussian of `lens_psf_sigma_px`, as a real camera's optics do."""
         if lighting not in LIGHTING_MODES:
             raise ValueError(f"lighting must be one of {LIGHTING_MODES}, not {lighting!r}")
         self.world, self.water, self.seed, self.lighting = world, water, seed, lighting
         self.depth_below_surface_m = depth_below_surface_m
         self.model = world.model
+        self.model.vis.quality.offsamples = msaa_samples
+        self.lens_psf_sigma_px = lens_psf_sigma_px
         self.rig: StereoRig = rig_from_model(world.robot_xml)
         self.robot = UVMSModel(world.robot_xml)
         width, height = self.rig.size
@@ -124,7 +132,7 @@ class StereoRenderer:
         T_world_vehicle = make_T(data.xmat[self._vehicle_body].reshape(3, 3), data.xpos[self._vehicle_body])
         snow = None
         if self.water is not None:
-            snow = optics.sample_marine_snow(rng, self.water, volume=optics.SNOW_VOLUME_VEHICLE)
+            snow = optics.sample_marine_snow(rng, self.water, volume=self._snow_volume())
         # Each camera's post-processing (numpy/cv2, which release the GIL) overlaps the next camera's
         # GL render; every camera gets its own child generator so the bytes do not depend on timing.
         cam_rngs = dict(zip(SIDES, rng.spawn(len(SIDES))))
@@ -158,6 +166,8 @@ class StereoRenderer:
             rgb = self._imaging[side].apply(
                 clean.rgb, clean.depth, self.water, lights, rng, snow=snow_cam, light_gain=gain, sun=sun, noise=False
             )
+        if self.lens_psf_sigma_px > 0:
+            rgb = cv2.GaussianBlur(rgb, (0, 0), self.lens_psf_sigma_px)
         lens = self._lens[side]
         rgb = lens.apply(rgb, "linear")
         if self.water is not None:
@@ -168,6 +178,17 @@ class StereoRenderer:
             labels=lens.apply(labels, "nearest"),
             T_world_cam=T_world_cam,
         )
+
+    def _snow_volume(self) -> NDArray[np.float64]:
+        """The marine-snow box clipped to where particles can still be seen from the cameras.
+
+        A particle at range r shows with contrast exp(-beta_D r); past 5 / mean(beta_D) it is
+        below 1 % and drawing it is wasted work (it matters in extreme water: ~30k particles).
+        """
+        low, high = np.array(optics.SNOW_VOLUME_VEHICLE, dtype=float)
+        reach = 5.0 / float(np.mean(self.water.beta_D))
+        camera = self.rig.T_vehicle_cam_left[:3, 3]
+        return np.array([np.maximum(low, camera - reach), np.minimum(high, camera + reach)])
 
     def render_clean(self, data: mujoco.MjData, side: str) -> CleanImages:
         """MuJoCo's pinhole render of one camera, before water and lens (the benchmark's baseline)."""
