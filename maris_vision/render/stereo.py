@@ -136,11 +136,10 @@ class StereoRenderer:
         # Each camera's post-processing (numpy/cv2, which release the GIL) overlaps the next camera's
         # GL render; every camera gets its own child generator so the bytes do not depend on timing.
         cam_rngs = dict(zip(SIDES, rng.spawn(len(SIDES))))
-        cleans = {}
         pending = {}
         for side in SIDES:
-            cleans[side] = self.render_clean(data, side)
-            pending[side] = self._pool.submit(self._finish_camera, data, side, cleans[side], T_world_vehicle, cam_rngs[side], snow, gain)
+            clean = self.render_clean(data, side)
+            pending[side] = self._pool.submit(self._finish_camera, data, side, clean, T_world_vehicle, cam_rngs[side], snow, gain)
         frames = {side: pending[side].result() for side in SIDES}
         robot = RobotState(
             T_world_vehicle=T_world_vehicle,
@@ -150,7 +149,16 @@ class StereoRenderer:
         )
         return StereoFrame(left=frames["left"], right=frames["right"], robot=robot, time_s=float(data.time))
 
-    def _finish_camera(self, data, side, clean: CleanImages, T_world_vehicle, rng, snow, gain) -> CameraFrame:
+    def _finish_camera(
+        self,
+        data: mujoco.MjData,
+        side: str,
+        clean: CleanImages,
+        T_world_vehicle: NDArray[np.float64],
+        rng: np.random.Generator,
+        snow: optics.MarineSnow | None,
+        gain: float,
+    ) -> CameraFrame:
         """Water, lens and noise on one camera's clean render."""
         T_world_cam = self.camera_pose(data, side)
         labels = self._labels[clean.geom_id]
@@ -199,7 +207,8 @@ class StereoRenderer:
         cam = self._camera_ids[side]
         return optical_from_mjcam(make_T(data.cam_xmat[cam].reshape(3, 3), data.cam_xpos[cam]))
 
-    def _spotlight_in_camera(self, data, light_id: int, T_cam_world) -> optics.SpotLight:
+    def _spotlight_in_camera(self, data: mujoco.MjData, light_id: int, T_cam_world: NDArray[np.float64]) -> optics.SpotLight:
+        """A vehicle lamp as the water model's SpotLight, in a camera's optical frame."""
         position = transform_points(T_cam_world, data.light_xpos[light_id])[0]
         direction = T_cam_world[:3, :3] @ data.light_xdir[light_id]
         return optics.SpotLight(
@@ -215,16 +224,21 @@ class StereoRenderer:
         """Move and flicker the vehicle lamps (dynamic mode); returns the image gain of the flicker."""
         if self.lighting != "dynamic":
             return 1.0
-        gain = 1.0
+        gains = []
         for k, i in enumerate(self._light_ids):
             gain, dpos, ddir = optics.dynamic_light_state(self.seed * 1000 + k, float(data.time))
+            gains.append(gain)
             self.model.light_pos[i] = self._light_pos0[i] + dpos
             direction = self._light_dir0[i] + ddir
             self.model.light_dir[i] = direction / np.linalg.norm(direction)
         mujoco.mj_camlight(self.model, data)
-        return gain
+        # One gain for the image: the lamps light the scene together (each lamp's share is not known
+        # per pixel after MuJoCo has summed them).
+        return float(np.mean(gains)) if gains else 1.0
 
     def close(self) -> None:
-        """Release the GL context and the post-processing thread."""
+        """Release the GL context and the post-processing thread; put moved lamps back."""
+        self.model.light_pos[:] = self._light_pos0
+        self.model.light_dir[:] = self._light_dir0
         self._pool.shutdown()
         self._camera.close()

@@ -76,3 +76,21 @@ def test_vehicle_hull_has_its_own_label(scene):
     frame = renderer.render(data, frame_index=0)
     labels = np.unique(frame.left.labels)
     assert all(label == 0 or label == 1 or label > ROBOT_LABEL_BASE for label in labels)
+
+
+def test_dynamic_lighting_is_deterministic_and_changes_over_time(scene):
+    world, data, _ = scene
+    params = load_water_class("coastal").sample(np.random.default_rng(1))
+    renderer = StereoRenderer(world, params, seed=2, lighting="dynamic", depth_below_surface_m=3.0)
+    try:
+        data.time = 0.0
+        first = renderer.render(data, frame_index=0).left.rgb
+        again = renderer.render(data, frame_index=0).left.rgb
+        data.time = 0.7
+        later = renderer.render(data, frame_index=0).left.rgb
+    finally:
+        renderer.close()
+        data.time = 0.0
+    assert first.tobytes() == again.tobytes()
+    # Same noise draw (same frame index), so what differs is the light: flicker, lamp motion, sun rays.
+    assert np.abs(first.astype(int) - later.astype(int)).mean() > 0.5
