@@ -1,1 +1,1 @@
-"""maris_vision.calib"""
+"""Stereo calibration: the ChArUco board, its MuJoCo model, and calibration from underwater views."""

@@ -1,1 +1,1 @@
-"""maris_vision.control"""
+"""Task-priority control of the UVMS (issue 6)."""

@@ -1,1 +1,1 @@
-"""maris_vision.perception"""
+"""The model-based stereo pose tracker (issue 4)."""

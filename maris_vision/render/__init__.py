@@ -1,1 +1,1 @@
-"""maris_vision.render"""
+"""The simulated underwater world: world assembly (MjSpec), camera rendering, water image formation, lens."""

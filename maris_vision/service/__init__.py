@@ -1,1 +1,1 @@
-"""maris_vision.service"""
+"""The live pose service over ZeroMQ (issue 5)."""

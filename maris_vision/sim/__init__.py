@@ -1,1 +1,1 @@
-"""maris_vision.sim"""
+"""Closed-loop simulation of the UVMS: thruster allocation now; DCL, disturbances and trials to come."""
