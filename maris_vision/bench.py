@@ -67,7 +67,8 @@ def measure_rendering(frames: int) -> list[Throughput]:
             renderer.water = load_water_class(water).sample(np.random.default_rng(0))
             results.append(_time(f"full pipeline, {water}", lambda i: renderer.render(data, frame_index=i), frames))
         renderer.lighting = "dynamic"
-        results.append(_time(f"full pipeline, {water}, dynamic lighting", lambda i: renderer.render(data, frame_index=i), frames))
+        name = f"full pipeline, {WATER_CLASSES[-1]}, dynamic lighting"
+        results.append(_time(name, lambda i: renderer.render(data, frame_index=i), frames))
     finally:
         renderer.close()
     return results
@@ -79,13 +80,13 @@ def _render_worker(water: str, frames: int, barrier, results) -> None:
     os.environ["LP_NUM_THREADS"] = "1"
     world, data = _default_scene()
     renderer = StereoRenderer(world, load_water_class(water).sample(np.random.default_rng(0)), seed=0)
-    renderer.render(data, frame_index=0)
-    barrier.wait()
-    start = time.perf_counter()
-    for i in range(1, frames + 1):
-        renderer.render(data, frame_index=i)
-    results.put(time.perf_counter() - start)
-    renderer.close()
+    with renderer:
+        renderer.render(data, frame_index=0)
+        barrier.wait(timeout=300)
+        start = time.perf_counter()
+        for i in range(1, frames + 1):
+            renderer.render(data, frame_index=i)
+        results.put(time.perf_counter() - start)
 
 
 def measure_parallel(frames: int, water: str = "turbid", processes: int | None = None) -> Throughput:
@@ -96,9 +97,15 @@ def measure_parallel(frames: int, water: str = "turbid", processes: int | None =
     workers = [ctx.Process(target=_render_worker, args=(water, frames, barrier, results)) for _ in range(processes)]
     for w in workers:
         w.start()
-    elapsed = [results.get(timeout=600) for _ in workers]
-    for w in workers:
-        w.join()
+    try:
+        elapsed = [results.get(timeout=600) for _ in workers]
+    finally:
+        for w in workers:
+            w.join(timeout=60)
+            if w.is_alive():
+                w.terminate()
+    if any(w.exitcode != 0 for w in workers):
+        raise RuntimeError(f"a benchmark worker failed (exit codes {[w.exitcode for w in workers]})")
     fps = processes * frames / max(elapsed)
     return Throughput(name=f"full pipeline, {water}, {processes} processes", fps=fps, ms_median=1000 * max(elapsed) / frames)
 
@@ -150,7 +157,7 @@ def run(out: Path, frames: int = 40) -> None:
         "is MuJoCo colour+depth+segmentation, water image formation, spotlight path attenuation, forward",
         "scatter, marine snow, vignetting, lens PSF and distortion of RGB/depth/labels, sensor noise. Target: >= 8",
         "stereo frames/s on this machine: the machine's throughput is the last row (one renderer process per",
-        "core, as `maris dataset generate --workers` runs); the other rows are one process (latency).",
+        "core, as a dataset generator runs them); the other rows are one process (latency).",
         "The ms column of the parallel row is wall time per frame in each process.",
         "",
         "| pipeline | stereo frames/s | ms per stereo frame (median) | time vs baseline |",

@@ -87,9 +87,14 @@ def quat_xyzw_from_matrix(R: ArrayLike) -> NDArray[np.float64]:
     return q if q[3] >= 0 else -q
 
 
-def pose_to_T(position: ArrayLike, quat_xyzw: ArrayLike) -> NDArray[np.float64]:
-    """4x4 transform from a position and an xyzw quaternion."""
-    return make_T(matrix_from_quat_xyzw(quat_xyzw), position)
+def quat_wxyz_from_matrix(R: ArrayLike) -> NDArray[np.float64]:
+    """MuJoCo-order (w, x, y, z) unit quaternion of a rotation matrix, for MjSpec and mocap poses."""
+    return quat_xyzw_to_wxyz(quat_xyzw_from_matrix(R))
+
+
+def matrix_from_quat_wxyz(q_wxyz: ArrayLike) -> NDArray[np.float64]:
+    """Rotation matrix of a MuJoCo-order (w, x, y, z) quaternion (model or data fields)."""
+    return matrix_from_quat_xyzw(quat_wxyz_to_xyzw(q_wxyz))
 
 
 def rotation_about_axis(axis: ArrayLike, angle: float) -> NDArray[np.float64]:
@@ -101,9 +106,11 @@ def rotation_about_axis(axis: ArrayLike, angle: float) -> NDArray[np.float64]:
 
 
 def rotation_angle(R: ArrayLike) -> float:
-    """Angle (rad) of a rotation matrix, robust near 0 and pi."""
-    c = (np.trace(np.asarray(R, dtype=float)) - 1.0) / 2.0
-    return float(np.arccos(np.clip(c, -1.0, 1.0)))
+    """Angle (rad) of a rotation matrix; atan2 of sine and cosine keeps full precision near 0."""
+    R = np.asarray(R, dtype=float)
+    sin = 0.5 * np.linalg.norm([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    cos = 0.5 * (np.trace(R) - 1.0)
+    return float(np.arctan2(sin, cos))
 
 
 def project_points(K: ArrayLike, p_cam: ArrayLike) -> NDArray[np.float64]:

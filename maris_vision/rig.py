@@ -17,7 +17,7 @@ import yaml
 from numpy.typing import NDArray
 
 from maris_vision.errors import MarisError
-from maris_vision.geometry import R_MJCAM_OPTICAL, intrinsics_from_fovy, invert_T, make_T
+from maris_vision.geometry import intrinsics_from_fovy, invert_T, make_T, matrix_from_quat_wxyz, optical_from_mjcam
 from maris_vision.paths import UVMS_XML
 from maris_vision.robot import read_custom_numerics
 
@@ -167,16 +167,17 @@ class StereoRig:
         return paths
 
 
-def model_camera(model: mujoco.MjModel, name: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def model_camera(model: mujoco.MjModel, name: str, xml_path: Path) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """(K, T_body_optical) of a MuJoCo camera, in the frame of the body that carries it."""
     cam = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, name)
     if cam < 0:
-        raise MarisError(f"robot model has no camera named {name!r}")
+        raise MarisError(f"robot model has no camera named {name!r}", xml_path)
     width, height = model.cam_resolution[cam]
+    if width % 2 or height % 2:
+        raise MarisError(f"camera {name!r} resolution {width}x{height} must be even (the water model works at half size)", xml_path)
     K = intrinsics_from_fovy(float(model.cam_fovy[cam]), int(width), int(height))
-    R_body_mjcam = np.zeros(9)
-    mujoco.mju_quat2Mat(R_body_mjcam, model.cam_quat[cam])
-    return K, make_T(R_body_mjcam.reshape(3, 3) @ R_MJCAM_OPTICAL, model.cam_pos[cam])
+    T_body_mjcam = make_T(matrix_from_quat_wxyz(model.cam_quat[cam]), model.cam_pos[cam])
+    return K, optical_from_mjcam(T_body_mjcam)
 
 
 def rig_from_model(xml_path: str | Path = UVMS_XML) -> StereoRig:
@@ -187,8 +188,11 @@ def rig_from_model(xml_path: str | Path = UVMS_XML) -> StereoRig:
     except ValueError as exc:
         raise MarisError(f"MJCF does not compile: {str(exc).splitlines()[0]}", xml_path) from exc
     numerics = read_custom_numerics(xml_path)
-    K1, T_vehicle_left = model_camera(model, "cam_left")
-    K2, T_vehicle_right = model_camera(model, "cam_right")
+    for side in ("left", "right"):
+        if f"camera/cam_{side}/distortion" not in numerics or numerics[f"camera/cam_{side}/distortion"].size != 5:
+            raise MarisError(f"missing custom numeric 'camera/cam_{side}/distortion' (5 plumb_bob coefficients)", xml_path)
+    K1, T_vehicle_left = model_camera(model, "cam_left", xml_path)
+    K2, T_vehicle_right = model_camera(model, "cam_right", xml_path)
     width, height = (int(v) for v in model.cam_resolution[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "cam_left")])
     T_right_left = invert_T(T_vehicle_right) @ T_vehicle_left
     return StereoRig.from_calibration(

@@ -17,7 +17,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from maris_vision.errors import MarisError
-from maris_vision.geometry import make_T, matrix_from_quat_xyzw, quat_wxyz_to_xyzw, quat_xyzw_to_wxyz
+from maris_vision.geometry import make_T, matrix_from_quat_xyzw, optical_from_mjcam, quat_wxyz_to_xyzw, quat_xyzw_to_wxyz
 from maris_vision.paths import UVMS_XML
 
 ARM_JOINTS = ("j1", "j2", "j3", "j4", "j5", "j6", "j7")
@@ -119,6 +119,10 @@ class UVMSModel:
             raise MarisError(f"robot model has no frame named {name!r}", self.xml_path)
         M = self.data.oMf[self.model.getFrameId(name)]
         return make_T(M.rotation, M.translation)
+
+    def T_world_cam(self, side: str) -> NDArray[np.float64]:
+        """World pose of a camera's OpenCV optical frame after `forward` (the site follows MuJoCo's -z camera)."""
+        return optical_from_mjcam(self.T_world_frame(f"cam_{side}"))
 
     def random_configuration(self, rng: np.random.Generator) -> NDArray[np.float64]:
         """A random configuration within joint limits and a random vehicle pose (for tests and sampling)."""

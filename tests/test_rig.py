@@ -2,26 +2,22 @@
 
 import dataclasses
 
-import mujoco
 import numpy as np
 import pytest
 import yaml
 
-from maris_vision.calib.board_model import add_board
 from maris_vision.calib.charuco import BoardSpec, detect
+from maris_vision.calib.underwater import board_world, place_board
 from maris_vision.errors import MarisError
 from maris_vision.geometry import (
     invert_T,
     make_T,
     project_points,
-    quat_xyzw_from_matrix,
-    quat_xyzw_to_wxyz,
     rotation_about_axis,
     transform_points,
 )
 from maris_vision.paths import CALIB_DIR, DEFAULT_RIG
 from maris_vision.render.camera import CameraRenderer
-from maris_vision.render.world import build_world, make_data
 from maris_vision.rig import StereoRig, rig_from_model
 
 
@@ -71,11 +67,8 @@ def test_missing_rig_file(tmp_path):
 def test_rig_projects_like_the_mujoco_cameras():
     """Board corners rendered by MuJoCo land where the rig file's K and extrinsics project them."""
     board = BoardSpec()
-    world = build_world("pool", objects=(), seed=0, vehicle_pose=make_T(np.eye(3), [0, 0, 2.5]))
-    body = add_board(world.spec, board)
-    model = world.spec.compile()
-    world = dataclasses.replace(world, model=model)
-    data = make_data(world)
+    world, data, mocap = board_world(board)
+    model = world.model
     rig = StereoRig.load(DEFAULT_RIG)
     T_world_vehicle = make_T(data.xmat[1].reshape(3, 3), data.xpos[1])
     T_world_left = T_world_vehicle @ rig.T_vehicle_cam_left
@@ -83,10 +76,7 @@ def test_rig_projects_like_the_mujoco_cameras():
     R = rotation_about_axis([1, 0, 0], 0.35) @ rotation_about_axis([0, 1, 0], -0.25)
     T_cam_board = make_T(R, [-0.35, -0.2, 1.1])
     T_world_board = T_world_left @ T_cam_board
-    mocap = model.body_mocapid[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)]
-    data.mocap_pos[mocap] = T_world_board[:3, 3]
-    data.mocap_quat[mocap] = quat_xyzw_to_wxyz(quat_xyzw_from_matrix(T_world_board[:3, :3]))
-    mujoco.mj_forward(model, data)
+    place_board(world, data, mocap, T_world_board)
     renderer = CameraRenderer(model, rig.image_width, rig.image_height)
     try:
         for side, T_vehicle_cam, K in (

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from maris_vision.errors import MarisError
+from maris_vision.geometry import optical_from_mjcam, rotation_angle
 from maris_vision.paths import UVMS_XML
 from maris_vision.robot import (
     ARM_JOINTS,
@@ -25,9 +26,7 @@ def models():
 
 def _assert_same_pose(T_pin, pos, mat, what):
     assert np.abs(T_pin[:3, 3] - pos).max() < 1e-9, what
-    R_err = T_pin[:3, :3].T @ mat.reshape(3, 3)
-    angle = np.arccos(np.clip((np.trace(R_err) - 1) / 2, -1, 1))
-    assert angle < 1e-9 or np.abs(R_err - np.eye(3)).max() < 1e-12, what
+    assert rotation_angle(T_pin[:3, :3].T @ mat.reshape(3, 3)) < 1e-9, what
 
 
 def test_frames_agree_for_random_configurations(models):
@@ -49,6 +48,8 @@ def test_frames_agree_for_random_configurations(models):
         for cam in CAMERAS:
             c = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_CAMERA, cam)
             _assert_same_pose(robot.T_world_frame(cam), d.cam_xpos[c], d.cam_xmat[c], f"camera {cam}")
+            T_world_optical = optical_from_mjcam(np.block([[d.cam_xmat[c].reshape(3, 3), d.cam_xpos[c][:, None]], [0, 0, 0, 1]]))
+            np.testing.assert_allclose(robot.T_world_cam(cam[4:]), T_world_optical, atol=1e-9)
 
 
 def test_free_joint_conversions_round_trip_and_match_mujoco_velocity(models):

@@ -89,7 +89,7 @@ class StereoCalibration:
     T: NDArray[np.float64]
     rms_px: float
     n_pairs: int
-    per_view_rms_px: list[float] = field(default_factory=list)
+    per_view_rms_px: list[tuple[float, float]] = field(default_factory=list)  # (left, right) per pair
 
 
 def calibrate_camera(
@@ -130,5 +130,5 @@ def calibrate_stereo(
     )  # fmt: skip
     return StereoCalibration(
         left=left, right=right, R=R, T=T.reshape(3), rms_px=float(rms), n_pairs=len(obj),
-        per_view_rms_px=[float(v) for v in np.asarray(per_view).reshape(-1)],
+        per_view_rms_px=[(float(l), float(r)) for l, r in np.asarray(per_view).reshape(-1, 2)],
     )  # fmt: skip

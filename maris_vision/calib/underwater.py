@@ -20,10 +20,10 @@ from tqdm import tqdm
 
 from maris_vision.calib.board_model import add_board
 from maris_vision.calib.charuco import BoardSpec, Detection, StereoCalibration, calibrate_stereo, detect
-from maris_vision.geometry import make_T, quat_xyzw_from_matrix, quat_xyzw_to_wxyz, rotation_about_axis
+from maris_vision.geometry import make_T, quat_wxyz_from_matrix, rotation_about_axis, rotation_angle
 from maris_vision.render.stereo import StereoRenderer
 from maris_vision.render.water import load_water_class
-from maris_vision.render.world import build_world, make_data
+from maris_vision.render.world import World, build_world, make_data
 from maris_vision.rig import StereoRig, rig_from_model
 
 log = logging.getLogger(__name__)
@@ -84,34 +84,40 @@ def sample_board_poses(rig: StereoRig, board: BoardSpec, n: int, rng: np.random.
     return poses
 
 
+def board_world(board: BoardSpec, world_name: str = "pool", seed: int = 0) -> tuple[World, mujoco.MjData, int]:
+    """A world with the vehicle hovering mid-water and the board as a mocap body: (world, data, mocap index)."""
+    vehicle_pose = make_T(np.eye(3), [0.0, 0.0, CALIB_ALTITUDE_M])
+    world = build_world(world_name, objects=(), seed=seed, vehicle_pose=vehicle_pose)
+    board_body = add_board(world.spec, board)
+    world = dataclasses.replace(world, model=world.spec.compile())
+    mocap = int(world.model.body_mocapid[mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_BODY, board_body)])
+    return world, make_data(world), mocap
+
+
+def place_board(world: World, data: mujoco.MjData, mocap: int, T_world_board: np.ndarray) -> None:
+    """Move the board to a world pose and update kinematics."""
+    data.mocap_pos[mocap] = T_world_board[:3, 3]
+    data.mocap_quat[mocap] = quat_wxyz_from_matrix(T_world_board[:3, :3])
+    mujoco.mj_forward(world.model, data)
+
+
 def capture(
     water: str, views: int, seed: int, world_name: str, board: BoardSpec
 ) -> tuple[list[tuple[Detection | None, Detection | None]], StereoRig, list[np.ndarray]]:
     """Render the board at `views` poses underwater; returns the detections per view, the true rig, sample images."""
     rng = np.random.default_rng(seed)
-    truth = rig_from_model()
-    vehicle_pose = make_T(np.eye(3), [0.0, 0.0, CALIB_ALTITUDE_M])
-    world = build_world(world_name, objects=(), seed=seed, vehicle_pose=vehicle_pose)
-    board_body = add_board(world.spec, board)
-    world = dataclasses.replace(world, model=world.spec.compile())
-    data = make_data(world)
-    mocap = world.model.body_mocapid[mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_BODY, board_body)]
+    world, data, mocap = board_world(board, world_name, seed)
+    truth = rig_from_model(world.robot_xml)
     params = load_water_class(water).sample(rng)
-    renderer = StereoRenderer(world, params, seed=seed)
-    T_world_cam = renderer.camera_pose(data, "left")  # the vehicle hovers still: one pose for all views
     detections, samples = [], []
-    try:
+    with StereoRenderer(world, params, seed=seed) as renderer:
+        T_world_cam = renderer.camera_pose(data, "left")  # the vehicle hovers still: one pose for all views
         for i, T_cam_board in enumerate(tqdm(sample_board_poses(truth, board, views, rng), desc="calib views", unit="view")):
-            T_world_board = T_world_cam @ T_cam_board
-            data.mocap_pos[mocap] = T_world_board[:3, 3]
-            data.mocap_quat[mocap] = quat_xyzw_to_wxyz(quat_xyzw_from_matrix(T_world_board[:3, :3]))
-            mujoco.mj_forward(world.model, data)
+            place_board(world, data, mocap, T_world_cam @ T_cam_board)
             frame = renderer.render(data, frame_index=i)
             detections.append((detect(board, frame.left.rgb), detect(board, frame.right.rgb)))
             if len(samples) < 4:
                 samples.append(np.hstack([frame.left.rgb, frame.right.rgb]))
-    finally:
-        renderer.close()
     return detections, truth, samples
 
 
@@ -137,7 +143,7 @@ def compare(calib: StereoCalibration, truth: StereoRig, views: int) -> Calibrati
         baseline_m=float(np.linalg.norm(T)),
         baseline_true_m=truth.baseline_m,
         baseline_error_mm=float(1000 * (np.linalg.norm(T) - truth.baseline_m)),
-        rotation_error_deg=float(np.degrees(np.arccos(np.clip((np.trace(R_err) - 1) / 2, -1, 1)))),
+        rotation_error_deg=float(np.degrees(rotation_angle(R_err))),
         distortion={"left": calib.left.D.tolist(), "right": calib.right.D.tolist()},
         distortion_true={"left": truth.D1.tolist(), "right": truth.D2.tolist()},
     )

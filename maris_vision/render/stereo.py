@@ -11,7 +11,7 @@ the world, and ROBOT_LABEL_BASE + i is the i-th body of the robot in `UVMSModel.
 
 from __future__ import annotations
 
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor, wait
 from dataclasses import dataclass
 
 import cv2
@@ -19,6 +19,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from maris_vision.errors import MarisError
 from maris_vision.geometry import invert_T, make_T, optical_from_mjcam, transform_points
 from maris_vision.render import optics
 from maris_vision.render.camera import CameraRenderer, CleanImages
@@ -64,6 +65,8 @@ class StereoFrame:
 
     def camera(self, side: str) -> CameraFrame:
         """The frame of 'left' or 'right'."""
+        if side not in SIDES:
+            raise ValueError(f"side must be one of {SIDES}, not {side!r}")
         return self.left if side == "left" else self.right
 
 
@@ -109,21 +112,33 @@ class StereoRenderer:
         self.rig: StereoRig = rig_from_model(world.robot_xml)
         self.robot = UVMSModel(world.robot_xml)
         width, height = self.rig.size
-        self._camera = CameraRenderer(self.model, width, height)
-        self._camera_ids = {side: self._camera.camera_id(f"cam_{side}") for side in SIDES}
+        self._joint_qpos = np.array([self.model.jnt_qposadr[self._id(mujoco.mjtObj.mjOBJ_JOINT, j)] for j in ARM_JOINTS + FINGER_JOINTS])
+        self._vehicle_body = self._id(mujoco.mjtObj.mjOBJ_BODY, "vehicle")
         self._labels = geom_labels(self.model, world, self.robot)
         self._lens = {side: DistortionMaps.from_camera(self.rig.K(side), self.rig.D(side), width, height) for side in SIDES}
         self._imaging = {side: optics.WaterImaging(self.rig.K(side), width, height) for side in SIDES}
+        # GL context and thread last: nothing above can fail after they exist.
+        self._camera = CameraRenderer(self.model, width, height)
+        self._camera_ids = {side: self._camera.camera_id(f"cam_{side}") for side in SIDES}
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="stereo-post")
-        self._joint_qpos = np.array(
-            [self.model.jnt_qposadr[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in ARM_JOINTS + FINGER_JOINTS]
-        )
-        self._vehicle_body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "vehicle")
         self._light_ids = [
             i for i in range(self.model.nlight) if self.model.light_bodyid[i] == self._vehicle_body
         ]
         self._light_pos0 = self.model.light_pos.copy()
         self._light_dir0 = self.model.light_dir.copy()
+
+    def _id(self, kind: mujoco.mjtObj, name: str) -> int:
+        """Index of a named robot element in the world model; a clear error naming the robot file if absent."""
+        index = mujoco.mj_name2id(self.model, kind, name)
+        if index < 0:
+            raise MarisError(f"robot model has no {kind.name.removeprefix('mjOBJ_').lower()} named {name!r}", self.world.robot_xml)
+        return index
+
+    def __enter__(self) -> StereoRenderer:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
 
     def render(self, data: mujoco.MjData, frame_index: int = 0) -> StereoFrame:
         """Render both cameras for the state in `data`; `frame_index` keys every random draw."""
@@ -136,41 +151,49 @@ class StereoRenderer:
         # Each camera's post-processing (numpy/cv2, which release the GIL) overlaps the next camera's
         # GL render; every camera gets its own child generator so the bytes do not depend on timing.
         cam_rngs = dict(zip(SIDES, rng.spawn(len(SIDES))))
-        pending = {}
-        for side in SIDES:
-            clean = self.render_clean(data, side)
-            pending[side] = self._pool.submit(self._finish_camera, data, side, clean, T_world_vehicle, cam_rngs[side], snow, gain)
-        frames = {side: pending[side].result() for side in SIDES}
+        # The worker gets plain arrays only, never `data` (the caller may step it once render returns).
+        pending = []
+        try:
+            for side in SIDES:
+                clean = self.render_clean(data, side)
+                T_world_cam = self.camera_pose(data, side)
+                T_cam_world = invert_T(T_world_cam)
+                lights = [self._spotlight_in_camera(data, i, T_cam_world) for i in self._light_ids]
+                job = (side, clean, T_world_cam, T_world_vehicle, lights, cam_rngs[side], snow, gain, float(data.time))
+                pending.append(self._pool.submit(self._finish_camera, *job))
+        finally:
+            wait(pending)  # no job may outlive this call, even when one failed
+        left, right = (job.result() for job in pending)
         robot = RobotState(
             T_world_vehicle=T_world_vehicle,
             joint_names=ARM_JOINTS + FINGER_JOINTS,
             joint_angles=data.qpos[self._joint_qpos].copy(),
             stamp_ns=int(round(data.time * 1e9)),
         )
-        return StereoFrame(left=frames["left"], right=frames["right"], robot=robot, time_s=float(data.time))
+        return StereoFrame(left=left, right=right, robot=robot, time_s=float(data.time))
 
     def _finish_camera(
         self,
-        data: mujoco.MjData,
         side: str,
         clean: CleanImages,
+        T_world_cam: NDArray[np.float64],
         T_world_vehicle: NDArray[np.float64],
+        lights: list[optics.SpotLight],
         rng: np.random.Generator,
         snow: optics.MarineSnow | None,
         gain: float,
+        time_s: float,
     ) -> CameraFrame:
-        """Water, lens and noise on one camera's clean render."""
-        T_world_cam = self.camera_pose(data, side)
+        """Water, lens and noise on one camera's clean render (runs in the post-processing thread)."""
         labels = self._labels[clean.geom_id]
         rgb = clean.rgb
         if self.water is not None:
             T_cam_world = invert_T(T_world_cam)
-            lights = [self._spotlight_in_camera(data, i, T_cam_world) for i in self._light_ids]
             snow_cam = None if snow is None else snow.transformed(T_cam_world @ T_world_vehicle)
             sun = None
             if self.lighting == "dynamic":
                 down_cam = T_cam_world[:3, :3] @ np.array([0.0, 0.0, -1.0])
-                sun = optics.SunRays(self.depth_below_surface_m, t=float(data.time), seed=self.seed, down_cam=tuple(down_cam))
+                sun = optics.SunRays(self.depth_below_surface_m, t=time_s, seed=self.seed, down_cam=tuple(down_cam))
             rgb = self._imaging[side].apply(
                 clean.rgb, clean.depth, self.water, lights, rng, snow=snow_cam, light_gain=gain, sun=sun, noise=False
             )
@@ -216,7 +239,8 @@ class StereoRenderer:
             direction=direction / np.linalg.norm(direction),
             cutoff_deg=float(self.model.light_cutoff[light_id]),
             exponent=float(self.model.light_exponent[light_id]),
-            intensity=float(np.mean(self.model.light_diffuse[light_id])),
+            # MuJoCo's diffuse colour over its attenuation at 1 m: the radiance of a white surface there.
+            intensity=float(np.mean(self.model.light_diffuse[light_id]) / np.sum(self.model.light_attenuation[light_id])),
             attenuation=tuple(float(a) for a in self.model.light_attenuation[light_id]),
         )
 

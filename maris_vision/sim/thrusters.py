@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from maris_vision.errors import MarisError
+from maris_vision.geometry import matrix_from_quat_wxyz
 
 
 @dataclass(frozen=True)
@@ -36,9 +37,10 @@ class ThrusterAllocation:
             site = model.actuator_trnid[a, 0]
             if model.site_bodyid[site] != body:
                 continue
-            R_body_site = np.zeros(9)
-            mujoco.mju_quat2Mat(R_body_site, model.site_quat[site])
-            R_body_site = R_body_site.reshape(3, 3)
+            if not model.actuator_ctrllimited[a]:
+                name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, a)
+                raise MarisError(f"thruster actuator {name!r} has no ctrlrange: its thrust limit is unknown")
+            R_body_site = matrix_from_quat_wxyz(model.site_quat[site])
             gear = model.actuator_gear[a]
             force = R_body_site @ gear[:3]
             torque = np.cross(model.site_pos[site], force) + R_body_site @ gear[3:]

@@ -6,7 +6,7 @@ import pytest
 
 from maris_vision.geometry import invert_T, transform_points
 from maris_vision.render.scene import DEFAULT_ARM_POSTURE, DEFAULT_FINGERS, build_default_world
-from maris_vision.render.stereo import ROBOT_LABEL_BASE, SIDES, StereoRenderer, arm_mask
+from maris_vision.render.stereo import ROBOT_LABEL_BASE, SIDES, StereoRenderer, arm_mask, geom_labels
 from maris_vision.render.water import load_water_class
 from maris_vision.render.world import make_data, set_joint_angles
 from maris_vision.robot import ARM_JOINTS
@@ -61,21 +61,36 @@ def test_model_points_land_on_the_object_mask_through_rig_and_distortion(scene):
         assert (cam.labels[v, u][visible] == 1).mean() > 0.99, side
 
 
-def test_same_seed_same_bytes_other_seed_other_noise(scene):
+def test_same_seed_same_bytes_other_seed_or_frame_other_noise(scene):
     world, data, renderer = scene
-    a, b = renderer.render(data, frame_index=3), renderer.render(data, frame_index=3)
+    params = renderer.water
+    with StereoRenderer(world, params, seed=4) as fresh, StereoRenderer(world, params, seed=5) as other:
+        a, b = renderer.render(data, frame_index=3), fresh.render(data, frame_index=3)
+        for side in SIDES:
+            assert a.camera(side).rgb.tobytes() == b.camera(side).rgb.tobytes(), side
+        c = other.render(data, frame_index=3)
+        d = renderer.render(data, frame_index=4)
     for side in SIDES:
-        assert a.camera(side).rgb.tobytes() == b.camera(side).rgb.tobytes()
-    c = renderer.render(data, frame_index=4)
-    assert a.left.rgb.tobytes() != c.left.rgb.tobytes()
-    assert np.array_equal(a.left.labels, c.left.labels), "ground truth does not depend on the noise"
+        assert a.camera(side).rgb.tobytes() != c.camera(side).rgb.tobytes(), side
+        assert a.camera(side).rgb.tobytes() != d.camera(side).rgb.tobytes(), side
+        assert np.array_equal(a.camera(side).labels, c.camera(side).labels), "ground truth does not depend on the noise"
 
 
-def test_vehicle_hull_has_its_own_label(scene):
-    world, data, renderer = scene
-    frame = renderer.render(data, frame_index=0)
-    labels = np.unique(frame.left.labels)
-    assert all(label == 0 or label == 1 or label > ROBOT_LABEL_BASE for label in labels)
+def test_geom_labels_separate_world_objects_hull_and_arm(scene):
+    world, _, renderer = scene
+    labels = geom_labels(world.model, world, renderer.robot)
+    body_of = world.model.geom_bodyid
+    for g in range(world.model.ngeom):
+        body = world.model.body(body_of[g]).name
+        if body == "vehicle":
+            assert labels[g] == ROBOT_LABEL_BASE
+        elif body.startswith(("link", "finger_", "arm_base")):
+            assert labels[g] > ROBOT_LABEL_BASE
+        elif body == world.objects[0].body_name:
+            assert labels[g] == 1
+        else:
+            assert labels[g] == 0, body
+    assert not arm_mask(np.array([0, 1, ROBOT_LABEL_BASE])).any()
 
 
 def test_dynamic_lighting_is_deterministic_and_changes_over_time(scene):
