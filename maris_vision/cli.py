@@ -59,6 +59,17 @@ def _bench(args: argparse.Namespace) -> None:
     bench.run(Path(args.out), frames=args.frames)
 
 
+def seed_type(text: str) -> int:
+    """A seed: a non-negative integer (numpy's generators take no negative seeds)."""
+    try:
+        seed = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"seed must be a non-negative integer, not {text!r}") from None
+    if seed < 0:
+        raise argparse.ArgumentTypeError(f"seed must be a non-negative integer, not {seed}")
+    return seed
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of `maris` and its sub-commands."""
     parser = argparse.ArgumentParser(prog="maris", description=__doc__.splitlines()[0])
@@ -69,7 +80,7 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--world", default="pool", help="world name under render/worlds/ or a path (default: pool)")
     render.add_argument("--water", default="coastal", help="water class (clear, coastal, turbid, extreme) or a YAML path")
     render.add_argument("--objects", nargs="+", default=["pipe_orange"], help="object names or mesh paths")
-    render.add_argument("--seed", type=int, default=0)
+    render.add_argument("--seed", type=seed_type, default=0)
     render.add_argument("--lighting", choices=("static", "dynamic"), default="static")
     render.add_argument("--out", help="output directory (a .png path with --contact-sheet)")
     render.add_argument("--contact-sheet", action="store_true", help="the default scene in every water class, one picture")
@@ -80,7 +91,7 @@ def build_parser() -> argparse.ArgumentParser:
     calib.add_argument("--water", default="coastal")
     calib.add_argument("--world", default="pool")
     calib.add_argument("--views", type=int, default=30, help="board poses to render")
-    calib.add_argument("--seed", type=int, default=0)
+    calib.add_argument("--seed", type=seed_type, default=0)
     calib.set_defaults(func=_calib)
 
     rig = sub.add_parser("rig", help="check a rig file and print its summary")

@@ -12,3 +12,8 @@ class MarisError(Exception):
         self.path = None if path is None else Path(path)
         self.problem = problem
         super().__init__(f"{path}: {problem}" if path is not None else problem)
+
+
+def one_line(exc: BaseException) -> str:
+    """An exception's message (MuJoCo's and YAML's span several lines) folded into one line."""
+    return " ".join(str(exc).split())

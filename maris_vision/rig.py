@@ -16,7 +16,7 @@ import numpy as np
 import yaml
 from numpy.typing import NDArray
 
-from maris_vision.errors import MarisError
+from maris_vision.errors import MarisError, one_line
 from maris_vision.geometry import intrinsics_from_fovy, invert_T, make_T, matrix_from_quat_wxyz, optical_from_mjcam
 from maris_vision.paths import UVMS_XML
 from maris_vision.robot import read_custom_numerics
@@ -186,7 +186,7 @@ def rig_from_model(xml_path: str | Path = UVMS_XML) -> StereoRig:
     try:
         model = mujoco.MjModel.from_xml_path(str(xml_path))
     except ValueError as exc:
-        raise MarisError(f"MJCF does not compile: {str(exc).splitlines()[0]}", xml_path) from exc
+        raise MarisError(f"MJCF does not compile: {one_line(exc)}", xml_path) from exc
     numerics = read_custom_numerics(xml_path)
     for side in ("left", "right"):
         if f"camera/cam_{side}/distortion" not in numerics or numerics[f"camera/cam_{side}/distortion"].size != 5:

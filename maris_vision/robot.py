@@ -16,7 +16,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from maris_vision.errors import MarisError
+from maris_vision.errors import MarisError, one_line
 from maris_vision.geometry import make_T, matrix_from_quat_xyzw, optical_from_mjcam, quat_wxyz_to_xyzw, quat_xyzw_to_wxyz
 from maris_vision.paths import UVMS_XML
 
@@ -84,7 +84,7 @@ class UVMSModel:
             self.model = pin.buildModelFromMJCF(str(self.xml_path))
             self.numerics = read_custom_numerics(self.xml_path)
         except (RuntimeError, ValueError, ET.ParseError) as exc:
-            raise MarisError(f"Pinocchio cannot load the robot model: {str(exc).splitlines()[0]}", self.xml_path) from exc
+            raise MarisError(f"Pinocchio cannot load the robot model: {one_line(exc)}", self.xml_path) from exc
         self.data = self.model.createData()
 
     @property

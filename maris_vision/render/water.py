@@ -17,7 +17,7 @@ import numpy as np
 import yaml
 from numpy.typing import ArrayLike, NDArray
 
-from maris_vision.errors import MarisError
+from maris_vision.errors import MarisError, one_line
 from maris_vision.paths import WATER_DIR
 
 log = logging.getLogger(__name__)
@@ -96,7 +96,7 @@ def load_water_class(name_or_path: str | Path) -> WaterClass:
     except OSError as exc:
         raise MarisError(f"cannot read water class file: {exc.strerror}", path) from exc
     except yaml.YAMLError as exc:
-        raise MarisError(f"malformed YAML: {' '.join(str(exc).split())}", path) from exc
+        raise MarisError(f"malformed YAML: {one_line(exc)}", path) from exc
     water = _parse(doc, path)
     log.debug("loaded water class %s (Jerlov %s) from %s", water.name, ", ".join(water.jerlov_types), path)
     return water
