@@ -19,7 +19,7 @@ import trimesh
 import yaml
 from numpy.typing import NDArray
 
-from maris_vision.errors import MarisError
+from maris_vision.errors import MarisError, one_line
 from maris_vision.geometry import make_T, matrix_from_quat_xyzw, rotation_about_axis
 from maris_vision.paths import OBJECTS_DIR
 
@@ -29,7 +29,10 @@ MESH_SUFFIXES = (".obj", ".ply", ".stl")
 # Density used for a mesh without one (a plastic part that sinks in water).
 DEFAULT_DENSITY_KG_M3 = 1200.0
 DEFAULT_RGBA = (0.7, 0.7, 0.7, 1.0)
-PRIMITIVE_TYPES = ("box", "capsule", "cylinder", "sphere", "ellipsoid")
+# Collision primitive types and how many size numbers each takes (MJCF convention, no fromto).
+PRIMITIVE_SIZES = {"box": 3, "capsule": 2, "cylinder": 2, "sphere": 1, "ellipsoid": 3}
+# The scalar material attributes MjSpec.add_material takes (besides name, rgba and textures).
+MATERIAL_KEYS = ("emission", "specular", "shininess", "reflectance", "metallic", "roughness")
 
 
 @dataclass(frozen=True)
@@ -113,7 +116,7 @@ def _read_mesh(path: Path) -> trimesh.Trimesh:
     try:
         mesh = trimesh.load(path, force="mesh")
     except Exception as exc:  # trimesh raises many types for malformed files
-        raise MarisError(f"cannot read mesh: {' '.join(str(exc).split())}", path) from exc
+        raise MarisError(f"cannot read mesh: {one_line(exc)}", path) from exc
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
         raise MarisError("mesh is empty (no triangles)", path)
     if not np.all(np.isfinite(mesh.vertices)):
@@ -177,33 +180,40 @@ def _from_yaml(path: Path) -> ObjectModel:
     """A library model from its object.yaml (mass properties as recorded there)."""
     info = _read_yaml(path)
     try:
-        mesh_path = (path.parent / info["mesh"]).resolve()
+        mesh_path = (path.parent / _required(info, "mesh")).resolve()
         mesh = _read_mesh(mesh_path)
         v = np.array(mesh.vertices, dtype=float)
+        continuous = [
+            _continuous(e, f"symmetries_continuous[{i}]")
+            for i, e in enumerate(info.get("symmetries_continuous") or [])
+        ]
+        discrete = [
+            _frozen(np.reshape(_floats(T, 16, f"symmetries_discrete[{i}]"), (4, 4)))
+            for i, T in enumerate(info.get("symmetries_discrete") or [])
+        ]
+        rest_quat = _nonzero(info.get("rest_quat_xyzw", [0, 0, 0, 1]), 4, "rest_quat_xyzw")
         return ObjectModel(
-            name=str(info["name"]),
+            name=str(_required(info, "name")),
             mesh_path=mesh_path,
             vertices=_frozen(v),
             faces=_frozen(np.array(mesh.faces, dtype=np.int64)),
-            rgba=tuple(_floats(info["rgba"], 4)),
+            rgba=tuple(_field(info, "rgba", 4)),
             mass_kg=_mass_from_info(info, mesh),
-            inertia=_frozen(np.array(_floats(info["inertia_kg_m2"], 9)).reshape(3, 3)),
-            diameter_m=float(info["diameter_m"]),
-            extents_m=_frozen(np.array(_floats(info["extents_m"], 3))),
-            symmetries_continuous=[_continuous(s) for s in info.get("symmetries_continuous") or []],
-            symmetries_discrete=[
-                _frozen(np.array(_floats(T, 16)).reshape(4, 4)) for T in info.get("symmetries_discrete") or []
-            ],
+            inertia=_frozen(np.reshape(_field(info, "inertia_kg_m2", 9), (3, 3))),
+            diameter_m=_field(info, "diameter_m", 1)[0],
+            extents_m=_frozen(np.array(_field(info, "extents_m", 3))),
+            symmetries_continuous=continuous,
+            symmetries_discrete=discrete,
             source="library",
-            material={k: float(v) for k, v in (info.get("material") or {}).items()},
-            R_rest=_frozen(matrix_from_quat_xyzw(_floats(info.get("rest_quat_xyzw", [0, 0, 0, 1]), 4))),
-            collision=[_primitive(p) for p in info.get("collision") or []],
-            graspable={k: bool(v) for k, v in (info.get("graspable") or {}).items()},
+            material=_material(info.get("material")),
+            R_rest=_frozen(matrix_from_quat_xyzw(rest_quat)),
+            collision=[_primitive(e, f"collision[{j}]") for j, e in enumerate(info.get("collision") or [])],
+            graspable={k: bool(v) for k, v in _mapping(info.get("graspable"), "graspable").items()},
         )
     except MarisError:
         raise
-    except (KeyError, TypeError, ValueError) as exc:
-        raise MarisError(f"bad object description: {type(exc).__name__}: {exc}", path) from exc
+    except (TypeError, ValueError) as exc:  # the validators' messages name the key
+        raise MarisError(f"bad object description: {exc}", path) from exc
 
 
 def _read_yaml(path: Path) -> dict[str, Any]:
@@ -211,43 +221,88 @@ def _read_yaml(path: Path) -> dict[str, Any]:
     try:
         info = yaml.safe_load(path.read_text())
     except (OSError, yaml.YAMLError) as exc:
-        raise MarisError(f"cannot read YAML: {exc}".replace("\n", " "), path) from exc
+        raise MarisError(f"cannot read YAML: {one_line(exc)}", path) from exc
     if not isinstance(info, dict):
         raise MarisError("expected a mapping of object fields", path)
     return info
 
 
+def _required(entry: dict[str, Any], key: str, where: str = "") -> Any:
+    """entry[key]; ValueError naming the key (prefixed by `where`) if it is missing."""
+    if key not in entry:
+        raise ValueError(f"{where}{key}: missing")
+    return entry[key]
+
+
+def _mapping(value: Any, key: str) -> dict[str, Any]:
+    """A mapping field ({} if absent); TypeError naming the key if it is something else."""
+    if value is None:
+        return {}
+    if not isinstance(value, dict):
+        raise TypeError(f"{key}: expected a mapping, got {value!r}")
+    return value
+
+
 def _mass_from_info(info: dict[str, Any], mesh: trimesh.Trimesh) -> float:
     """`mass_kg` if given, else density times the mesh volume."""
     if "mass_kg" in info:
-        return float(info["mass_kg"])
-    return float(info["density_kg_m3"]) * float(mesh.volume)
+        return _field(info, "mass_kg", 1)[0]
+    return _field(info, "density_kg_m3", 1)[0] * float(mesh.volume)
 
 
-def _floats(values: Any, n: int) -> list[float]:
-    """Exactly n floats from a (possibly nested) list; ValueError otherwise."""
-    flat = np.asarray(values, dtype=float).ravel()
+def _field(entry: dict[str, Any], key: str, n: int, where: str = "") -> list[float]:
+    """The n finite numbers of a required field; ValueError naming it (prefixed by `where`)."""
+    return _floats(_required(entry, key, where), n, f"{where}{key}")
+
+
+def _floats(values: Any, n: int, key: str) -> list[float]:
+    """Exactly n finite floats from a number or a (possibly nested) list; ValueError naming the key."""
+    try:
+        flat = np.asarray(values, dtype=float).ravel()
+    except (TypeError, ValueError):  # strings, ragged lists, mappings
+        flat = np.array([np.nan])
     if flat.size != n or not np.all(np.isfinite(flat)):
-        raise ValueError(f"expected {n} finite numbers, got {values!r}")
+        raise ValueError(f"{key}: expected {n} finite number{'s' if n > 1 else ''}, got {values!r}")
     return [float(x) for x in flat]
 
 
-def _continuous(entry: dict[str, Any]) -> ContinuousSymmetry:
+def _nonzero(values: Any, n: int, key: str) -> list[float]:
+    """n finite floats not all (nearly) zero: a direction, or a quaternion (normalised where used)."""
+    x = _floats(values, n, key)
+    if np.linalg.norm(x) <= 1e-9:
+        raise ValueError(f"{key}: must not be zero, got {values!r}")
+    return x
+
+
+def _material(value: Any) -> dict[str, float]:
+    """MuJoCo material attributes; ValueError on a key MjSpec's add_material would refuse."""
+    material = _mapping(value, "material")
+    unknown = sorted(set(material) - set(MATERIAL_KEYS))
+    if unknown:
+        raise ValueError(f"material.{unknown[0]}: unknown key; allowed: {', '.join(MATERIAL_KEYS)}")
+    return {k: _floats(v, 1, f"material.{k}")[0] for k, v in material.items()}
+
+
+def _continuous(entry: Any, key: str) -> ContinuousSymmetry:
     """A continuous symmetry from its BOP entry (offset in metres)."""
-    axis = np.array(_floats(entry["axis"], 3))
-    return ContinuousSymmetry(
-        _frozen(axis / np.linalg.norm(axis)), _frozen(np.array(_floats(entry["offset"], 3)))
-    )
+    entry = _mapping(entry, key)
+    axis = np.array(_nonzero(_required(entry, "axis", f"{key}."), 3, f"{key}.axis"))
+    offset = np.array(_field(entry, "offset", 3, f"{key}."))
+    return ContinuousSymmetry(_frozen(axis / np.linalg.norm(axis)), _frozen(offset))
 
 
-def _primitive(entry: dict[str, Any]) -> CollisionPrimitive:
-    """A collision primitive from its object.yaml entry."""
-    if entry["type"] not in PRIMITIVE_TYPES:
-        raise ValueError(f"collision type {entry['type']!r} not in {PRIMITIVE_TYPES}")
-    T = make_T(
-        matrix_from_quat_xyzw(_floats(entry.get("quat_xyzw", [0, 0, 0, 1]), 4)), _floats(entry["pos"], 3)
-    )
-    return CollisionPrimitive(str(entry["type"]), tuple(float(s) for s in entry["size"]), _frozen(T))
+def _primitive(entry: Any, key: str) -> CollisionPrimitive:
+    """A collision primitive from its object.yaml entry, its size as many numbers as its type takes."""
+    entry = _mapping(entry, key)
+    kind = _required(entry, "type", f"{key}.")
+    if not isinstance(kind, str) or kind not in PRIMITIVE_SIZES:
+        raise ValueError(f"{key}.type: {kind!r} not one of {', '.join(PRIMITIVE_SIZES)}")
+    size = _field(entry, "size", PRIMITIVE_SIZES[kind], f"{key}.")
+    if min(size) <= 0:
+        raise ValueError(f"{key}.size: sizes must be positive, got {size}")
+    R = matrix_from_quat_xyzw(_nonzero(entry.get("quat_xyzw", [0, 0, 0, 1]), 4, f"{key}.quat_xyzw"))
+    T = make_T(R, _field(entry, "pos", 3, f"{key}."))
+    return CollisionPrimitive(str(kind), tuple(size), _frozen(T))
 
 
 def _frozen(a: NDArray) -> NDArray:

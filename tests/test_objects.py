@@ -1,8 +1,11 @@
 """Object library and mesh loading: dimensions, mass properties, symmetries, bad inputs."""
 
+import shutil
+
 import numpy as np
 import pytest
 import trimesh
+import yaml
 from scipy.spatial import cKDTree
 
 from maris_vision.errors import MarisError
@@ -34,7 +37,9 @@ def test_library_object_loads_consistently(name):
     assert mesh.is_watertight
     # Frame at the centre of mass; mass matches the volume at the stated density.
     assert np.abs(mesh.center_mass).max() < 1e-3
-    assert m.mass_kg > 0 and len(m.rgba) == 4
+    density = yaml.safe_load((OBJECTS_DIR / name / "object.yaml").read_text())["density_kg_m3"]
+    assert m.mass_kg == pytest.approx(density * mesh.volume, rel=1e-4)  # the mesh file rounds vertices
+    assert len(m.rgba) == 4
     for T in m.symmetries_discrete:
         assert np.allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-6)
 
@@ -130,6 +135,44 @@ def test_bad_object_yaml_raises_maris_error(tmp_path):
     folder.mkdir()
     (folder / "mesh.obj").write_text((OBJECTS_DIR / "box" / "mesh.obj").read_text())
     (folder / "object.yaml").write_text("name: broken\nmesh: mesh.obj\nrgba: [1, 0, 0]\n")
-    with pytest.raises(MarisError, match="bad object description") as err:
+    with pytest.raises(MarisError, match="bad object description: rgba: expected 4 finite numbers") as err:
         load_object(folder)
     assert err.value.path == folder / "object.yaml"
+
+
+def _set(key, value):
+    """An edit of a parsed object.yaml that sets a (dotted, indexed) key to a value."""
+
+    def edit(info):
+        *parents, last = key.replace("[", ".").replace("]", "").split(".")
+        for part in parents:
+            info = info[int(part)] if part.isdigit() else info[part]
+        info[last] = value
+
+    return edit
+
+
+# Each mistake in the pipe's object.yaml, and the key its error must name.
+BROKEN_YAML = {
+    "material.shinyness": _set("material.shinyness", 0.4),  # a typo MjSpec would refuse
+    "material.specular": _set("material.specular", "shiny"),
+    "rest_quat_xyzw": _set("rest_quat_xyzw", [0, 0, 0, 0]),
+    "collision[2].quat_xyzw": _set("collision[2].quat_xyzw", [0, 0, 0, 0]),
+    "collision[0].size": _set("collision[0].size", [0.01, 0.5]),  # a box takes 3 numbers
+    "collision[1].type": _set("collision[1].type", "cone"),
+    "symmetries_continuous[0].axis": _set("symmetries_continuous[0].axis", [0, 0, 0]),
+    "mass_kg": _set("mass_kg", "heavy"),
+    "extents_m": _set("extents_m", [0.1, 0.1]),
+}
+
+
+@pytest.mark.parametrize("key", BROKEN_YAML)
+def test_object_yaml_mistakes_name_the_file_and_key(tmp_path, key):
+    info = yaml.safe_load((OBJECTS_DIR / "pipe_orange" / "object.yaml").read_text())
+    BROKEN_YAML[key](info)
+    shutil.copy(OBJECTS_DIR / "pipe_orange" / "mesh.obj", tmp_path / "mesh.obj")
+    path = tmp_path / "object.yaml"
+    path.write_text(yaml.safe_dump(info))
+    with pytest.raises(MarisError, match="bad object description") as err:
+        load_object(path)
+    assert err.value.path == path and f"{key}:" in str(err.value)

@@ -13,37 +13,30 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from maris_vision.geometry import make_T, rotation_about_axis
 from maris_vision.render.stereo import SIDES, StereoFrame, StereoRenderer
 from maris_vision.render.water import WATER_CLASSES, load_water_class
 from maris_vision.render.world import ObjectPlacement, World, build_world, make_data, set_joint_angles
-from maris_vision.objects import load_object
 
 log = logging.getLogger(__name__)
 
 # Arm reaching forward-down into the view, gripper open (radians).
 DEFAULT_ARM_POSTURE = {"j1": 0.0, "j2": 0.55, "j3": 0.0, "j4": 0.85, "j5": 0.0, "j6": 0.35, "j7": 0.0}
 DEFAULT_FINGERS = {f"finger_{f}_j1": 0.15 for f in "abc"} | {f"finger_{f}_j2": 0.35 for f in "abc"}
-# The default target lies across the view, 1.75 m ahead of the vehicle origin.
+# The default target lies across the view, 1.75 m ahead of the vehicle origin: (x, y, yaw) in the
+# vehicle's heading frame (world.ObjectPlacement.ahead).
 DEFAULT_TARGET_XY_YAW = (1.75, 0.05, np.deg2rad(70.0))
 
 
-def default_placements(objects: list[str], seed: int) -> list[ObjectPlacement | str]:
-    """The first object lies in the middle of the view; any others are placed by the seed."""
+def default_placements(objects: list[str]) -> list[ObjectPlacement | str]:
+    """The first object lies in the middle of the view, resting on the floor; any others are seeded."""
     if not objects:
         return []
-    first = load_object(objects[0])
-    x, y, yaw = DEFAULT_TARGET_XY_YAW
-    # Library objects keep their symmetry axis along z: lay elongated ones on their side.
-    lying = first.extents_m[2] > 1.5 * max(first.extents_m[0], first.extents_m[1])
-    R = rotation_about_axis([0, 0, 1], yaw) @ (rotation_about_axis([0, 1, 0], np.pi / 2) if lying else np.eye(3))
-    half_height = 0.5 * (first.extents_m[0] if lying else first.extents_m[2])
-    return [ObjectPlacement(first, make_T(R, [x, y, half_height])), *objects[1:]]
+    return [ObjectPlacement(objects[0], ahead=DEFAULT_TARGET_XY_YAW), *objects[1:]]
 
 
 def build_default_world(world: str = "pool", objects: list[str] | None = None, seed: int = 0) -> World:
     """The default scene's world: the target in view and the arm posed in front of the cameras."""
-    return build_world(world, objects=default_placements(objects or ["pipe_orange"], seed), seed=seed)
+    return build_world(world, objects=default_placements(objects or ["pipe_orange"]), seed=seed)
 
 
 def render_default(world: World, water: str | None, seed: int, lighting: str = "static") -> StereoFrame:

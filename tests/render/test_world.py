@@ -1,18 +1,24 @@
 """World assembly: worlds compile with the robot and objects, seeded and deterministic."""
 
+import functools
+import itertools
 import warnings
 
 import mujoco
 import numpy as np
 import pytest
 import trimesh
+from scipy.spatial import ConvexHull
 
 from maris_vision.errors import MarisError
 from maris_vision.geometry import invert_T, make_T, rotation_about_axis
 from maris_vision.objects import load_object
 from maris_vision.paths import UVMS_XML
+from maris_vision.render.scene import DEFAULT_TARGET_XY_YAW, build_default_world
 from maris_vision.render.world import (
     FLOOR_GROUP,
+    KEEP_OUT_X_M,
+    KEEP_OUT_Y_M,
     PLACE_X_M,
     PLACE_Y_M,
     TEXTURES_DIR,
@@ -25,6 +31,7 @@ from maris_vision.render.world import (
 
 WORLDS = ["pool", "seabed", "harbour"]
 TWO = ("pipe_orange", "can")
+SEEDS = range(25)  # enough to meet walls, piles and crowded clutter; each world builds in ~0.1 s
 
 
 @pytest.fixture(scope="module", params=WORLDS)
@@ -40,6 +47,24 @@ def _names(model, objtype, count):
 def _object_vertices_world(data, inst):
     R = data.body(inst.body_name).xmat.reshape(3, 3)
     return inst.model.vertices @ R.T + data.body(inst.body_name).xpos
+
+
+@functools.cache
+def _seeded(name):
+    """The world built with TWO for every seed in SEEDS, with its data (shared by the tests below)."""
+    worlds = [build_world(name, TWO, seed=s) for s in SEEDS]
+    return [(w, make_data(w)) for w in worlds]
+
+
+def _floor_height(model, data, xy):
+    """Height of the floor and walls (group 0) at (x, y), by a ray from above everything."""
+    groups = np.zeros(6, np.uint8)
+    groups[FLOOR_GROUP] = 1
+    geom = np.zeros(1, np.int32)
+    top = 100.0
+    dist = mujoco.mj_ray(model, data, np.array([*xy[:2], top]), np.array([0.0, 0, -1]), groups, 1, -1, geom)
+    assert dist >= 0 and model.geom_bodyid[geom[0]] == 0, "ray must hit the static floor"
+    return top - dist
 
 
 def _floor_gap(model, data, point):
@@ -58,7 +83,7 @@ def test_worlds_are_listed():
 
 
 def test_world_compiles_with_robot_and_objects(built):
-    world, data = built
+    world, _ = built
     m = world.model
     assert [o.body_name for o in world.objects] == ["obj_1", "obj_2"]
     assert [o.k for o in world.objects] == [1, 2]
@@ -99,8 +124,8 @@ def test_vehicle_hovers_at_its_pose(built):
     assert _floor_gap(world.model, data, below_hull) + 0.7 == pytest.approx(1.4, abs=1e-6)
 
 
-def test_objects_rest_on_the_floor(built):
-    world, data = built
+def _assert_resting_clear(world, data):
+    """Objects touch neither the clutter nor each other, and their lowest vertex is just above the floor."""
     m = world.model
     object_bodies = {m.body(inst.body_name).id for inst in world.objects}
     object_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] in object_bodies}
@@ -112,6 +137,79 @@ def test_objects_rest_on_the_floor(built):
         low = v[np.argsort(v[:, 2])[:200]]
         gaps = [_floor_gap(m, data, p) for p in low]
         assert min(gaps) > -1e-3 and min(gaps) < 0.01, inst.model.name
+
+
+@pytest.mark.parametrize("name", WORLDS)
+def test_objects_start_clear_of_floor_and_clutter(name):
+    for world, data in _seeded(name):
+        _assert_resting_clear(world, data)
+
+
+def test_default_scene_target_rests_on_the_seabed():
+    x, y, yaw = DEFAULT_TARGET_XY_YAW
+    for seed in range(5):
+        world = build_default_world("seabed", seed=seed)
+        data = make_data(world)
+        pipe = world.objects[0]
+        local = invert_T(world.vehicle_pose) @ pipe.T_world_obj
+        assert local[:2, 3] == pytest.approx([x, y]), seed
+        assert np.allclose(local[:3, :3], rotation_about_axis([0, 0, 1], yaw) @ pipe.model.R_rest)
+        v = _object_vertices_world(data, pipe)
+        gaps = [_floor_gap(world.model, data, p) for p in v[np.argsort(v[:, 2])[:200]]]
+        assert -1e-3 < min(gaps) < 0.01, f"seed {seed}: pipe {min(gaps):.3f} m above the seabed"
+
+
+def test_ahead_placement_is_in_the_vehicle_heading_frame():
+    T_wv = make_T(rotation_about_axis([0, 0, 1], np.pi / 2), [1.0, -0.5, 1.4])
+    world = build_world("pool", [ObjectPlacement("pipe_orange", ahead=(1.6, -0.1, 0.3))], vehicle_pose=T_wv)
+    pipe = world.objects[0]
+    local = invert_T(T_wv) @ pipe.T_world_obj
+    assert local[:2, 3] == pytest.approx([1.6, -0.1])
+    assert np.allclose(local[:3, :3], rotation_about_axis([0, 0, 1], 0.3) @ pipe.model.R_rest)
+    with pytest.raises(MarisError, match="ahead"):
+        build_world("pool", [ObjectPlacement("box", T_world_obj=np.eye(4), ahead=(1.6, 0, 0))])
+
+
+def _clutter_ids(model):
+    return [g for g in range(model.ngeom) if model.geom(g).name.startswith("clutter_")]
+
+
+def _geom_points(model, data, g):
+    """World points whose convex hull holds geom g: a mesh's vertices, else its bounding box's corners."""
+    if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:
+        mesh = model.geom_dataid[g]
+        first = model.mesh_vertadr[mesh]
+        local = model.mesh_vert[first : first + model.mesh_vertnum[mesh]]
+    else:
+        center, half = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
+        local = center + half * np.array(list(itertools.product((-1, 1), repeat=3)))
+    return local @ data.geom_xmat[g].reshape(3, 3).T + data.geom_xpos[g]
+
+
+def _overlaps_keep_out(world, points):
+    """Whether the footprint of world points overlaps the keep-out box (separating axis test)."""
+    T = world.vehicle_pose
+    xy = ((points - T[:3, 3]) @ T[:3, :3])[:, :2]  # the heading frame: the vehicle is level
+    hull = xy[ConvexHull(xy).vertices]
+    (x0, x1), (y0, y1) = KEEP_OUT_X_M, KEEP_OUT_Y_M
+    box = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+    edges = np.concatenate([np.roll(hull, -1, axis=0) - hull, np.roll(box, -1, axis=0) - box])
+    normals = np.column_stack([edges[:, 1], -edges[:, 0]])
+    a, b = hull @ normals.T, box @ normals.T
+    return not np.any((a.max(axis=0) < b.min(axis=0)) | (b.max(axis=0) < a.min(axis=0)))
+
+
+@pytest.mark.parametrize("name", ["seabed", "harbour"])
+def test_clutter_stays_on_its_floor_and_out_of_the_keep_out_box(name):
+    for world, data in _seeded(name):
+        m = world.model
+        start = {}  # floor height at the first geom of each piece, chain or rope
+        for g in _clutter_ids(m):
+            piece = "_".join(m.geom(g).name.split("_")[:3])  # clutter_<kind>_<i>
+            z0 = start.setdefault(piece, _floor_height(m, data, data.geom_xpos[g]))
+            assert data.geom_xpos[g][2] - z0 < 0.5, f"seed {world.seed}: {m.geom(g).name} climbs a wall"
+            inside = _overlaps_keep_out(world, _geom_points(m, data, g))
+            assert not inside, f"seed {world.seed}: {m.geom(g).name} in the keep-out box"
 
 
 def test_objects_are_in_front_of_the_vehicle(built):
@@ -157,6 +255,12 @@ def test_new_mesh_object_in_world(tmp_path):
 def _clutter(world):
     m = world.model
     return [(m.geom(g).name, *m.geom_pos[g]) for g in range(m.ngeom) if m.geom(g).name.startswith("clutter_")]
+
+
+@pytest.mark.parametrize("seed", [-1, 2.0, "3", True])
+def test_bad_seed_is_a_clear_error(seed):
+    with pytest.raises(MarisError, match=f"seed must be a non-negative integer, got {seed!r}"):
+        build_world("pool", seed=seed)
 
 
 @pytest.mark.parametrize("name", ["seabed", "harbour"])
