@@ -20,8 +20,14 @@
         <geom material="arm"/>
       </default>
       <default class="finger">
-        <joint damping="0.2" armature="0.005"/>
-        <geom material="finger" condim="4" friction="1.2 0.02 0.001"/>
+        <!-- Geared finger drives: reflected rotor inertia (armature) and gearbox damping sized so a servo at
+             its torque limit closes at about velocity_limit/finger (proximal 42 N m / 28 = 1.5 rad/s; distal
+             joints set 13 N m s, 19.5 / 13 = 1.5 rad/s). Joint damping, not servo kv: Euler integrates it
+             implicitly, so it cannot destabilise a stiff grasp. -->
+        <joint damping="28" armature="0.05"/>
+        <!-- Rubber pads: stiff (timeconst 4 ms = 2 x the default timestep) and with impedance near 1, so a
+             friction grip does not creep; solmix makes these win over the touched object's defaults. -->
+        <geom material="finger" condim="4" friction="1.2 0.02 0.001" solref="0.004 1" solimp="0.99 0.999 0.002" solmix="1000"/>
       </default>
       <default class="thruster">
         <!-- Thrust along the site's x axis, newtons (a 3.5 kW class thruster) -->
@@ -133,42 +139,51 @@
                            a power grasp wraps a cylinder lying along y, a tripod pinches between the three tips. -->
                       <geom name="palm_geom" class="arm" type="cylinder" pos="0 0 0.05" size="0.06 0.05" material="housing"/>
                       <site name="ee" pos="0 0 0.10" size="0.01" group="5"/>
-                      <!-- Grasp frame: where a power-grasped cylinder's axis sits, between the finger pads. -->
-                      <site name="grasp" pos="0 0 0.16" size="0.01" group="5"/>
-                      <body name="finger_a_proximal" pos="0.045 0 0.10" euler="0 0 0">
-                        <joint name="finger_a_j1" class="finger" axis="0 -1 0" range="-1.0 1.6" actuatorfrcrange="-31.5 31.5"/>
-                        <inertial pos="0 0 0.06" mass="0.3" diaginertia="4e-4 4e-4 5e-5"/>
-                        <geom name="finger_a_proximal_geom" class="finger" type="capsule" fromto="0 0 0 0 0 0.12" size="0.016"/>
-                        <body name="finger_a_distal" pos="0 0 0.12">
-                          <joint name="finger_a_j2" class="finger" axis="0 -1 0" range="0 1.8" actuatorfrcrange="-13.5 13.5"/>
-                          <inertial pos="0 0 0.045" mass="0.15" diaginertia="1.2e-4 1.2e-4 2e-5"/>
-                          <geom name="finger_a_distal_geom" class="finger" type="capsule" fromto="0 0 0 0 0 0.09" size="0.014"/>
-                          <geom name="finger_a_pad" class="finger" type="box" pos="-0.011 0 0.055" size="0.005 0.012 0.03" material="pad"/>
-                          <site name="finger_a_tip" pos="0 0 0.10" size="0.005" group="5"/>
+                      <!-- Grasp frame: where a power-grasped cylinder's axis sits, between the finger pads
+                           (0.12-0.15 m below the palm face for 45-240 mm, maris_vision.sim.gripper). -->
+                      <site name="grasp" pos="0 0 0.23" size="0.01" group="5"/>
+                      <!-- Fingers: proximal 150 mm, distal 130 mm (capsules r 16 / 14 mm, rubber pads 1 mm proud on the
+                           inner side). Finger a (x +60 mm) closes between b and c (y +-30 mm, both at x -60 mm): the fingers
+                           interlace, so the hand can close fully on a thin cylinder. j1: -1.5 (open, 86 deg out) to 1.6;
+                           j2: -0.5 (over-extended, to hold the distal pads parallel in a pinch) to 1.8. Servo targets for
+                           a given object: maris_vision.sim.gripper. -->
+                      <body name="finger_a_proximal" pos="0.06 0 0.10" euler="0 0 0">
+                        <joint name="finger_a_j1" class="finger" axis="0 -1 0" range="-1.5 1.6" actuatorfrcrange="-42 42"/>
+                        <inertial pos="0 0 0.075" mass="0.3" diaginertia="5.6e-4 5.6e-4 4e-5"/>
+                        <geom name="finger_a_proximal_geom" class="finger" type="capsule" fromto="0 0 0 0 0 0.15" size="0.016"/>
+                        <geom name="finger_a_proximal_pad" class="finger" type="box" pos="-0.009 0 0.075" size="0.008 0.012 0.055" material="pad"/>
+                        <body name="finger_a_distal" pos="0 0 0.15">
+                          <joint name="finger_a_j2" class="finger" axis="0 -1 0" range="-0.5 1.8" damping="13" actuatorfrcrange="-19.5 19.5"/>
+                          <inertial pos="0 0 0.065" mass="0.15" diaginertia="2.1e-4 2.1e-4 1.5e-5"/>
+                          <geom name="finger_a_distal_geom" class="finger" type="capsule" fromto="0 0 0 0 0 0.116" size="0.014"/>
+                          <geom name="finger_a_pad" class="finger" type="box" pos="-0.007 0 0.06" size="0.008 0.014 0.045" material="pad"/>
+                          <site name="finger_a_tip" pos="0 0 0.13" size="0.005" group="5"/>
                         </body>
                       </body>
-                      <body name="finger_b_proximal" pos="-0.045 0.035 0.10" euler="0 0 3.1415927">
-                        <joint name="finger_b_j1" class="finger" axis="0 -1 0" range="-1.0 1.6" actuatorfrcrange="-31.5 31.5"/>
-                        <inertial pos="0 0 0.06" mass="0.3" diaginertia="4e-4 4e-4 5e-5"/>
-                        <geom name="finger_b_proximal_geom" class="finger" type="capsule" fromto="0 0 0 0 0 0.12" size="0.016"/>
-                        <body name="finger_b_distal" pos="0 0 0.12">
-                          <joint name="finger_b_j2" class="finger" axis="0 -1 0" range="0 1.8" actuatorfrcrange="-13.5 13.5"/>
-                          <inertial pos="0 0 0.045" mass="0.15" diaginertia="1.2e-4 1.2e-4 2e-5"/>
-                          <geom name="finger_b_distal_geom" class="finger" type="capsule" fromto="0 0 0 0 0 0.09" size="0.014"/>
-                          <geom name="finger_b_pad" class="finger" type="box" pos="-0.011 0 0.055" size="0.005 0.012 0.03" material="pad"/>
-                          <site name="finger_b_tip" pos="0 0 0.10" size="0.005" group="5"/>
+                      <body name="finger_b_proximal" pos="-0.06 0.03 0.10" euler="0 0 3.1415927">
+                        <joint name="finger_b_j1" class="finger" axis="0 -1 0" range="-1.5 1.6" actuatorfrcrange="-42 42"/>
+                        <inertial pos="0 0 0.075" mass="0.3" diaginertia="5.6e-4 5.6e-4 4e-5"/>
+                        <geom name="finger_b_proximal_geom" class="finger" type="capsule" fromto="0 0 0 0 0 0.15" size="0.016"/>
+                        <geom name="finger_b_proximal_pad" class="finger" type="box" pos="-0.009 0 0.075" size="0.008 0.012 0.055" material="pad"/>
+                        <body name="finger_b_distal" pos="0 0 0.15">
+                          <joint name="finger_b_j2" class="finger" axis="0 -1 0" range="-0.5 1.8" damping="13" actuatorfrcrange="-19.5 19.5"/>
+                          <inertial pos="0 0 0.065" mass="0.15" diaginertia="2.1e-4 2.1e-4 1.5e-5"/>
+                          <geom name="finger_b_distal_geom" class="finger" type="capsule" fromto="0 0 0 0 0 0.116" size="0.014"/>
+                          <geom name="finger_b_pad" class="finger" type="box" pos="-0.007 0 0.06" size="0.008 0.014 0.045" material="pad"/>
+                          <site name="finger_b_tip" pos="0 0 0.13" size="0.005" group="5"/>
                         </body>
                       </body>
-                      <body name="finger_c_proximal" pos="-0.045 -0.035 0.10" euler="0 0 3.1415927">
-                        <joint name="finger_c_j1" class="finger" axis="0 -1 0" range="-1.0 1.6" actuatorfrcrange="-31.5 31.5"/>
-                        <inertial pos="0 0 0.06" mass="0.3" diaginertia="4e-4 4e-4 5e-5"/>
-                        <geom name="finger_c_proximal_geom" class="finger" type="capsule" fromto="0 0 0 0 0 0.12" size="0.016"/>
-                        <body name="finger_c_distal" pos="0 0 0.12">
-                          <joint name="finger_c_j2" class="finger" axis="0 -1 0" range="0 1.8" actuatorfrcrange="-13.5 13.5"/>
-                          <inertial pos="0 0 0.045" mass="0.15" diaginertia="1.2e-4 1.2e-4 2e-5"/>
-                          <geom name="finger_c_distal_geom" class="finger" type="capsule" fromto="0 0 0 0 0 0.09" size="0.014"/>
-                          <geom name="finger_c_pad" class="finger" type="box" pos="-0.011 0 0.055" size="0.005 0.012 0.03" material="pad"/>
-                          <site name="finger_c_tip" pos="0 0 0.10" size="0.005" group="5"/>
+                      <body name="finger_c_proximal" pos="-0.06 -0.03 0.10" euler="0 0 3.1415927">
+                        <joint name="finger_c_j1" class="finger" axis="0 -1 0" range="-1.5 1.6" actuatorfrcrange="-42 42"/>
+                        <inertial pos="0 0 0.075" mass="0.3" diaginertia="5.6e-4 5.6e-4 4e-5"/>
+                        <geom name="finger_c_proximal_geom" class="finger" type="capsule" fromto="0 0 0 0 0 0.15" size="0.016"/>
+                        <geom name="finger_c_proximal_pad" class="finger" type="box" pos="-0.009 0 0.075" size="0.008 0.012 0.055" material="pad"/>
+                        <body name="finger_c_distal" pos="0 0 0.15">
+                          <joint name="finger_c_j2" class="finger" axis="0 -1 0" range="-0.5 1.8" damping="13" actuatorfrcrange="-19.5 19.5"/>
+                          <inertial pos="0 0 0.065" mass="0.15" diaginertia="2.1e-4 2.1e-4 1.5e-5"/>
+                          <geom name="finger_c_distal_geom" class="finger" type="capsule" fromto="0 0 0 0 0 0.116" size="0.014"/>
+                          <geom name="finger_c_pad" class="finger" type="box" pos="-0.007 0 0.06" size="0.008 0.014 0.045" material="pad"/>
+                          <site name="finger_c_tip" pos="0 0 0.13" size="0.005" group="5"/>
                         </body>
                       </body>
                     </body>
@@ -199,12 +214,13 @@
     <motor name="j5_motor" joint="j5" ctrlrange="-50 50"/>
     <motor name="j6_motor" joint="j6" ctrlrange="-40 40"/>
     <motor name="j7_motor" joint="j7" ctrlrange="-30 30"/>
-    <!-- Finger position servos; torque ranges cap the fingertip force at 150 N (0.21 m / 0.09 m levers). -->
-    <position name="finger_a_j1_servo" joint="finger_a_j1" kp="60" ctrlrange="-1.0 1.6" forcerange="-31.5 31.5"/>
-    <position name="finger_a_j2_servo" joint="finger_a_j2" kp="30" ctrlrange="0 1.8" forcerange="-13.5 13.5"/>
-    <position name="finger_b_j1_servo" joint="finger_b_j1" kp="60" ctrlrange="-1.0 1.6" forcerange="-31.5 31.5"/>
-    <position name="finger_b_j2_servo" joint="finger_b_j2" kp="30" ctrlrange="0 1.8" forcerange="-13.5 13.5"/>
-    <position name="finger_c_j1_servo" joint="finger_c_j1" kp="60" ctrlrange="-1.0 1.6" forcerange="-31.5 31.5"/>
-    <position name="finger_c_j2_servo" joint="finger_c_j2" kp="30" ctrlrange="0 1.8" forcerange="-13.5 13.5"/>
+    <!-- Finger position servos (kp in N m/rad). forcerange = gripper/fingertip_force_max (150 N) x lever:
+         proximal 0.28 m (the whole finger, 0.15 + 0.13) -> 42 N m; distal 0.13 m -> 19.5 N m. -->
+    <position name="finger_a_j1_servo" joint="finger_a_j1" kp="150" ctrlrange="-1.5 1.6" forcerange="-42 42"/>
+    <position name="finger_a_j2_servo" joint="finger_a_j2" kp="150" ctrlrange="-0.5 1.8" forcerange="-19.5 19.5"/>
+    <position name="finger_b_j1_servo" joint="finger_b_j1" kp="150" ctrlrange="-1.5 1.6" forcerange="-42 42"/>
+    <position name="finger_b_j2_servo" joint="finger_b_j2" kp="150" ctrlrange="-0.5 1.8" forcerange="-19.5 19.5"/>
+    <position name="finger_c_j1_servo" joint="finger_c_j1" kp="150" ctrlrange="-1.5 1.6" forcerange="-42 42"/>
+    <position name="finger_c_j2_servo" joint="finger_c_j2" kp="150" ctrlrange="-0.5 1.8" forcerange="-19.5 19.5"/>
   </actuator>
 </mujoco>
