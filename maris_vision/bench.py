@@ -13,6 +13,7 @@ import logging
 import multiprocessing as mp
 import os
 import platform
+import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -21,6 +22,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from maris_vision.calib.underwater import calibrate_underwater
 from maris_vision.render.scene import DEFAULT_ARM_POSTURE, DEFAULT_FINGERS, build_default_world
 from maris_vision.render.stereo import SIDES, StereoRenderer
 from maris_vision.render.water import WATER_CLASSES, load_water_class
@@ -142,6 +144,36 @@ def write_section(page: Path, key: str, body: str) -> None:
     page.write_text(text)
 
 
+def calibration_section(views: int = 30) -> str:
+    """`maris calib` on rendered underwater ChArUco views, against the model's true cameras."""
+    with tempfile.TemporaryDirectory() as tmp:
+        report = calibrate_underwater(Path(tmp), water="coastal", views=views, seed=0)
+    f, pp = report.focal_error_pct, report.principal_point_error_px
+    rows = [
+        ("reprojection RMS, left / right / stereo", f"{report.rms_left_px:.3f} / {report.rms_right_px:.3f} / {report.rms_stereo_px:.3f} px", "<= 0.3 px"),
+        ("focal length error fx, fy (left)", f"{f['left_fx']:+.3f} %, {f['left_fy']:+.3f} %", "within 0.5 %"),
+        ("focal length error fx, fy (right)", f"{f['right_fx']:+.3f} %, {f['right_fy']:+.3f} %", "within 0.5 %"),
+        ("principal point error cx, cy (left)", f"{pp['left_cx']:+.2f}, {pp['left_cy']:+.2f} px", ""),
+        ("principal point error cx, cy (right)", f"{pp['right_cx']:+.2f}, {pp['right_cy']:+.2f} px", ""),
+        ("baseline", f"{report.baseline_m * 1000:.2f} mm (error {report.baseline_error_mm:+.3f} mm)", "within 1 mm"),
+        ("left-to-right rotation error", f"{report.rotation_error_deg:.3f} deg", ""),
+    ]
+    lines = [
+        "## Stereo calibration from underwater ChArUco views (issue 2)",
+        "",
+        f"Command: `make bench` (the same as `maris calib --water coastal --views {views} --seed 0`), {datetime.date.today().isoformat()}.  ",
+        f"Machine: {machine_description()}.",
+        "",
+        f"{report.views_rendered} board poses rendered in coastal water through the full raw-image pipeline;",
+        f"{report.pairs_used} seen by both cameras. Truth: the MuJoCo cameras of render/uvms.xml.",
+        "",
+        "| figure | measured | target |",
+        "| --- | --- | --- |",
+        *[f"| {name} | {value} | {target} |" for name, value, target in rows],
+    ]
+    return "\n".join(lines)
+
+
 def run(out: Path, frames: int = 40) -> None:
     """Measure and write the benchmark sections of the page."""
     results = measure_rendering(frames)
@@ -166,6 +198,7 @@ def run(out: Path, frames: int = 40) -> None:
     for r in results:
         lines.append(f"| {r.name} | {r.fps:.1f} | {r.ms_median:.1f} | {baseline.fps / r.fps:.2f}x |")
     write_section(out, "rendering", "\n".join(lines))
+    write_section(out, "calibration", calibration_section())
     log.info("wrote %s", out)
     for r in results:
         print(f"{r.name:55s} {r.fps:6.1f} fps  {r.ms_median:6.1f} ms")
