@@ -117,6 +117,7 @@ class StereoRenderer:
         self._labels = geom_labels(self.model, world, self.robot)
         self._lens = {side: DistortionMaps.from_camera(self.rig.K(side), self.rig.D(side), width, height) for side in SIDES}
         self._imaging = {side: optics.WaterImaging(self.rig.K(side), width, height) for side in SIDES}
+        self._sensor = optics.SensorNoise()
         # GL context and thread last: nothing above can fail after they exist.
         self._camera = CameraRenderer(self.model, width, height)
         self._camera_ids = {side: self._camera.camera_id(f"cam_{side}") for side in SIDES}
@@ -197,14 +198,17 @@ class StereoRenderer:
             rgb = self._imaging[side].apply(
                 clean.rgb, clean.depth, self.water, lights, rng, snow=snow_cam, light_gain=gain, sun=sun, noise=False
             )
-        if self.lens_psf_sigma_px > 0:
-            rgb = cv2.GaussianBlur(rgb, (0, 0), self.lens_psf_sigma_px)
+        # Lens blur and resampling mix light, so they run in linear RGB; noise is added on the
+        # sensor's pixels, after the lens; quantisation to 8-bit sRGB comes last.
         lens = self._lens[side]
-        rgb = lens.apply(rgb, "linear")
+        light = optics.srgb_to_linear(rgb)
+        if self.lens_psf_sigma_px > 0:
+            light = cv2.GaussianBlur(light, (0, 0), self.lens_psf_sigma_px)
+        light = lens.apply(light, "linear")
         if self.water is not None:
-            rgb = optics.add_sensor_noise(rgb, rng)  # on the sensor's pixels, after the lens
+            light = self._sensor.apply(light, rng)
         return CameraFrame(
-            rgb=rgb,
+            rgb=optics.linear_to_srgb_u8(light),
             depth=lens.apply(clean.depth, "nearest"),
             labels=lens.apply(labels, "nearest"),
             T_world_cam=T_world_cam,
