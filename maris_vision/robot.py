@@ -124,6 +124,31 @@ class UVMSModel:
         """World pose of a camera's OpenCV optical frame after `forward` (the site follows MuJoCo's -z camera)."""
         return optical_from_mjcam(self.T_world_frame(f"cam_{side}"))
 
+    def reach(
+        self, q: NDArray[np.float64], frame: str, target_world: NDArray[np.float64], iterations: int = 60, damping: float = 0.05
+    ) -> tuple[NDArray[np.float64], float]:
+        """Arm joints moved (vehicle fixed) so `frame` approaches a world point: damped least squares.
+
+        Returns the configuration, within joint limits, and the remaining distance (m); a target
+        out of reach ends as close as the arm gets.
+        """
+        q = np.array(q, dtype=float)
+        frame_id = self.model.getFrameId(frame)
+        arm_v = np.array([self.model.joints[self.model.getJointId(j)].idx_v for j in ARM_JOINTS])
+        arm_q = np.array([self.joint_q_index(j) for j in ARM_JOINTS])
+        lo, hi = self.model.lowerPositionLimit[arm_q], self.model.upperPositionLimit[arm_q]
+        error = np.inf
+        for _ in range(iterations):
+            self.forward(q)
+            e = np.asarray(target_world, dtype=float) - self.data.oMf[frame_id].translation
+            error = float(np.linalg.norm(e))
+            if error < 1e-4:
+                break
+            J = pin.computeFrameJacobian(self.model, self.data, q, frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3, arm_v]
+            step = J.T @ np.linalg.solve(J @ J.T + damping**2 * np.eye(3), e)
+            q[arm_q] = np.clip(q[arm_q] + step, lo, hi)
+        return q, error
+
     def random_configuration(self, rng: np.random.Generator) -> NDArray[np.float64]:
         """A random configuration within joint limits and a random vehicle pose (for tests and sampling)."""
         q = pin.neutral(self.model)

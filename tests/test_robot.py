@@ -10,6 +10,7 @@ from maris_vision.paths import UVMS_XML
 from maris_vision.robot import (
     ARM_JOINTS,
     CAMERAS,
+    STOWED_POSTURE,
     UVMSModel,
     mj_qpos_from_pin_q,
     mj_qvel_from_pin_v,
@@ -85,3 +86,19 @@ def test_model_is_an_intervention_class_uvms(models):
 def test_missing_robot_file_is_a_clear_error(tmp_path):
     with pytest.raises(MarisError, match="not found"):
         UVMSModel(tmp_path / "nope.xml")
+
+
+def test_reach_brings_the_grasp_frame_to_a_point_in_the_workspace(models):
+    _, _, robot = models
+    T_world_vehicle = np.eye(4)
+    q0 = robot.q_from_state(T_world_vehicle, STOWED_POSTURE)
+    target = np.array([1.2, 0.1, -0.9])
+    q, error = robot.reach(q0, "grasp", target)
+    assert error < 1e-3
+    robot.forward(q)
+    np.testing.assert_allclose(robot.T_world_frame("grasp")[:3, 3], target, atol=1e-3)
+    np.testing.assert_array_equal(q[:7], q0[:7])  # the vehicle does not move
+    lo, hi = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
+    assert np.all(q[7:] >= lo[7:]) and np.all(q[7:] <= hi[7:])
+    _, far_error = robot.reach(q0, "grasp", np.array([5.0, 0.0, -1.0]))
+    assert far_error > 2.0  # out of reach: it says so instead of pretending
