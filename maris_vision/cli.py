@@ -53,6 +53,19 @@ def _rig(args: argparse.Namespace) -> None:
     )
 
 
+def _dataset_generate(args: argparse.Namespace) -> None:
+    from maris_vision.datasets import generator
+
+    rendered = generator.generate(args.spec, args.out, workers=args.workers)
+    print(f"{args.out}: {rendered} scenes rendered")
+
+
+def _dataset_check(args: argparse.Namespace) -> None:
+    from maris_vision.datasets.check import check_dataset
+
+    print(f"{args.dir}: OK\n{check_dataset(args.dir).text()}")
+
+
 def _bench(args: argparse.Namespace) -> None:
     from maris_vision import bench
 
@@ -97,6 +110,16 @@ def build_parser() -> argparse.ArgumentParser:
     rig = sub.add_parser("rig", help="check a rig file and print its summary")
     rig.add_argument("path", type=Path)
     rig.set_defaults(func=_rig)
+
+    dataset = sub.add_parser("dataset", help="generate and check BOP-stereo datasets").add_subparsers(dest="dataset_command", required=True)
+    generate = dataset.add_parser("generate", help="render a dataset spec (resumes: finished scenes are skipped)")
+    generate.add_argument("spec", help="spec file, or a name under datasets/ (smoke, train, test)")
+    generate.add_argument("--out", required=True, type=Path, help="dataset directory")
+    generate.add_argument("--workers", type=int, default=1, help="renderer processes (one per core is best)")
+    generate.set_defaults(func=_dataset_generate)
+    check = dataset.add_parser("check", help="verify a dataset's integrity and print a summary")
+    check.add_argument("dir", type=Path)
+    check.set_defaults(func=_dataset_check)
 
     bench = sub.add_parser("bench", help="measure rendering throughput and write docs/benchmarks.md")
     bench.add_argument("--out", default="docs/benchmarks.md")

@@ -72,6 +72,21 @@ class CameraRenderer:
         depth = self._linear_depth(np.flipud(self._zbuf))
         return CleanImages(rgb=rgb, depth=depth, geom_id=geom_id)
 
+    def render_segmentation(self, data: mujoco.MjData, camera_id: int, geom_groups: tuple[int, ...]) -> NDArray[np.int32]:
+        """Geom index per pixel with only the geoms of `geom_groups` drawn (-1: none): unoccluded silhouettes."""
+        self._gl.make_current()
+        self._camera.fixedcamid = camera_id
+        shown = self._option.geomgroup.copy()
+        self._option.geomgroup[:] = 0
+        self._option.geomgroup[list(geom_groups)] = 1
+        try:
+            mujoco.mjv_updateScene(
+                self.model, data, self._option, self._perturb, self._camera, mujoco.mjtCatBit.mjCAT_ALL, self._scene
+            )
+        finally:
+            self._option.geomgroup[:] = shown
+        return self._render_segmentation()
+
     def _linear_depth(self, zbuf: NDArray[np.float32]) -> NDArray[np.float32]:
         """Planar z in metres from the OpenGL depth buffer; the far plane (nothing hit) becomes inf."""
         near, far = self._near, self._far

@@ -214,6 +214,11 @@ class StereoRenderer:
             T_world_cam=T_world_cam,
         )
 
+    def silhouette_labels(self, data: mujoco.MjData, side: str, geom_groups: tuple[int, ...]) -> NDArray[np.int32]:
+        """Labels of the geoms in `geom_groups` alone, nothing occluding them, in the raw image geometry."""
+        geom_id = self._camera.render_segmentation(data, self._camera_ids[side], geom_groups)
+        return self._lens[side].apply(self._labels[geom_id], "nearest")
+
     def _snow_volume(self) -> NDArray[np.float64]:
         """The marine-snow box clipped to where particles can still be seen from the cameras.
 

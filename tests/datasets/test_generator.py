@@ -1,0 +1,95 @@
+"""Dataset generation on the smoke spec: exact ground truth, resumable, deterministic across workers."""
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from maris_vision.datasets.bop import BopStereoDataset
+from maris_vision.datasets.check import check_dataset
+from maris_vision.datasets.generator import generate
+from maris_vision.datasets.spec import load_spec
+from maris_vision.errors import MarisError
+from maris_vision.geometry import transform_points
+from maris_vision.objects import load_object
+from maris_vision.render.stereo import SIDES
+
+
+@pytest.fixture(scope="module")
+def smoke(tmp_path_factory):
+    out = tmp_path_factory.mktemp("smoke")
+    assert generate("smoke", out, workers=1) == load_spec("smoke").scenes
+    return out
+
+
+def _files(root):
+    return {p.relative_to(root): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()}
+
+
+def test_ground_truth_projects_onto_the_visible_mask_in_every_frame(smoke):
+    dataset = BopStereoDataset(smoke, "test")
+    rig = dataset.rig()
+    model = load_object("pipe_orange")
+    checked = 0
+    for scene_id in dataset.scenes():
+        for sample in dataset.frames(scene_id):
+            for side in SIDES:
+                gt = sample.gt[side][0]
+                p_cam = transform_points(gt.T_cam_obj, model.vertices)
+                uv, _ = cv2.projectPoints(p_cam, np.zeros(3), np.zeros(3), sample.K[side], rig.D(side))
+                uv = np.round(uv.reshape(-1, 2)).astype(int)
+                inside = (uv[:, 0] >= 0) & (uv[:, 0] < rig.image_width) & (uv[:, 1] >= 0) & (uv[:, 1] < rig.image_height)
+                u, v, z = uv[inside, 0], uv[inside, 1], p_cam[inside, 2]
+                visible = np.abs(sample.depth[side][v, u] - z) < 0.002
+                assert visible.sum() > 50
+                assert sample.mask_visib[side][0][v, u][visible].mean() > 0.99, (scene_id, sample.im_id, side)
+                checked += 1
+    assert checked == 2 * 2 * 3
+
+
+def test_robot_state_has_navigation_noise_and_the_truth_kept_apart(smoke):
+    robot = json.loads((smoke / "test" / "000000" / "scene_robot.json").read_text())
+    first = robot["images"]["0"]
+    nav, true = np.array(first["T_world_vehicle_nav"]).reshape(4, 4), np.array(first["T_world_vehicle_true"]).reshape(4, 4)
+    offset = np.linalg.norm(nav[:3, 3] - true[:3, 3])
+    assert 0 < offset < 0.2
+    assert len(first["joint_angles"]) == len(first["joint_names"]) == 13
+    assert robot["water"]["name"] == "coastal"
+
+
+def test_check_summarises_and_rerun_resumes_without_rendering(smoke):
+    summary = check_dataset(smoke)
+    assert summary.scenes == 2 and summary.frames == 6
+    assert dict(summary.frames_per_water) == {"coastal": 3, "turbid": 3}
+    assert all(0.7 < d < 1.7 for d in summary.distances_m)
+    assert max(summary.occlusions) <= 0.5 + 1e-9
+    assert generate("smoke", smoke) == 0
+
+
+def test_interrupted_scene_is_redone_and_identical_with_two_workers(smoke, tmp_path):
+    out = tmp_path / "again"
+    generate("smoke", out, workers=2)
+    assert _files(out) == _files(smoke), "same spec and seed, same bytes, whatever the worker count"
+    # Interrupt scene 1: no done marker, a frame missing. The rerun redoes it and only it.
+    scene1 = out / "test" / "000001"
+    (scene1 / "scene_done.json").unlink()
+    (scene1 / "rgb_left" / "000002.png").unlink()
+    scene0_stamp = (out / "test" / "000000" / "scene_done.json").stat().st_mtime_ns
+    with pytest.raises(MarisError, match="unfinished"):
+        check_dataset(out)
+    assert generate("smoke", out) == 1
+    assert (out / "test" / "000000" / "scene_done.json").stat().st_mtime_ns == scene0_stamp
+    assert _files(out) == _files(smoke)
+
+
+def test_truncated_dataset_is_a_clear_error(smoke, tmp_path):
+    out = tmp_path / "broken"
+    out.mkdir()
+    for rel, data in _files(smoke).items():
+        (out / rel).parent.mkdir(parents=True, exist_ok=True)
+        (out / rel).write_bytes(data)
+    (out / "test" / "000000" / "depth_right" / "000001.png").write_bytes(b"\x89PNG truncated")
+    with pytest.raises(MarisError) as err:
+        check_dataset(out)
+    assert "000001.png" in str(err.value)
