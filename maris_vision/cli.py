@@ -56,7 +56,7 @@ def _rig(args: argparse.Namespace) -> None:
 def _dataset_generate(args: argparse.Namespace) -> None:
     from maris_vision.datasets import generator
 
-    rendered = generator.generate(args.spec, args.out, workers=args.workers)
+    rendered = generator.generate(args.spec, args.out, workers=args.workers, ray_address=args.ray)
     print(f"{args.out}: {rendered} scenes rendered")
 
 
@@ -116,6 +116,7 @@ def build_parser() -> argparse.ArgumentParser:
     generate.add_argument("spec", help="spec file, or a name under datasets/ (smoke, train, test)")
     generate.add_argument("--out", required=True, type=Path, help="dataset directory")
     generate.add_argument("--workers", type=int, default=1, help="renderer processes (one per core is best)")
+    generate.add_argument("--ray", metavar="ADDRESS", help="run scenes on a Ray cluster (an address, 'auto', or 'local')")
     generate.set_defaults(func=_dataset_generate)
     check = dataset.add_parser("check", help="verify a dataset's integrity and print a summary")
     check.add_argument("dir", type=Path)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import logging
 import multiprocessing as mp
+from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -235,8 +236,12 @@ def _worker(spec_path: str, scene_id: int, out_dir: str) -> int:
     return render_scene(load_spec(spec_path), scene_id, Path(out_dir))
 
 
-def generate(spec_path: str | Path, out_dir: str | Path, workers: int = 1) -> int:
-    """Render every unfinished scene of a spec into `out_dir`; returns the number of scenes rendered now."""
+def generate(spec_path: str | Path, out_dir: str | Path, workers: int = 1, ray_address: str | None = None) -> int:
+    """Render every unfinished scene of a spec into `out_dir`; returns the number of scenes rendered now.
+
+    Scenes run in this process (`workers` 1), in a pool of `workers` processes, or as tasks on a
+    Ray cluster (`ray_address`: an address, "auto", or "local" to start one on this machine).
+    """
     spec, out_dir = load_spec(spec_path), Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     bop.write_rig(out_dir, rig_from_model())
@@ -244,7 +249,10 @@ def generate(spec_path: str | Path, out_dir: str | Path, workers: int = 1) -> in
     todo = [s for s in range(spec.scenes) if not bop.scene_is_done(out_dir, spec.split, s)]
     log.info("%d of %d scenes to render (%d already done)", len(todo), spec.scenes, spec.scenes - len(todo))
     progress = tqdm(total=len(todo) * spec.frames_per_scene, desc=f"dataset {spec.name}", unit="frame")
-    if workers <= 1:
+    if ray_address is not None:
+        for frames in _on_ray(ray_address, str(spec_path), todo, str(out_dir.resolve()), workers):
+            progress.update(frames)
+    elif workers <= 1:
         for scene_id in todo:
             progress.update(render_scene(spec, scene_id, out_dir))
     else:
@@ -255,3 +263,23 @@ def generate(spec_path: str | Path, out_dir: str | Path, workers: int = 1) -> in
                 progress.update(job.result())
     progress.close()
     return len(todo)
+
+
+def _on_ray(address: str, spec_path: str, scenes: list[int], out_dir: str, workers: int) -> Iterator[int]:
+    """Render scenes as Ray tasks (one CPU each); yields frame counts as scenes finish."""
+    import ray  # only needed for --ray
+
+    started_here = not ray.is_initialized()
+    if started_here:
+        local = address == "local"
+        ray.init(address=None if local else address, num_cpus=max(workers, 1) if local else None,
+                 include_dashboard=False, log_to_driver=False)  # fmt: skip
+    try:
+        task = ray.remote(num_cpus=1, max_retries=2)(_worker)
+        pending = [task.remote(spec_path, s, out_dir) for s in scenes]
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            yield ray.get(done[0])
+    finally:
+        if started_here:
+            ray.shutdown()

@@ -93,3 +93,9 @@ def test_truncated_dataset_is_a_clear_error(smoke, tmp_path):
     with pytest.raises(MarisError) as err:
         check_dataset(out)
     assert "000001.png" in str(err.value)
+
+
+def test_ray_generation_gives_the_same_dataset(smoke, tmp_path):
+    out = tmp_path / "ray"
+    assert generate("smoke", out, workers=2, ray_address="local") == 2
+    assert _files(out) == _files(smoke)
