@@ -13,6 +13,7 @@ import logging
 import multiprocessing as mp
 import os
 import platform
+import resource
 import tempfile
 import time
 from collections.abc import Callable
@@ -23,6 +24,9 @@ import mujoco
 import numpy as np
 
 from maris_vision.calib.underwater import calibrate_underwater
+from maris_vision.datasets.check import check_dataset
+from maris_vision.datasets.generator import generate
+from maris_vision.datasets.spec import load_spec
 from maris_vision.render.scene import DEFAULT_ARM_POSTURE, DEFAULT_FINGERS, build_default_world
 from maris_vision.render.stereo import SIDES, StereoRenderer
 from maris_vision.render.water import WATER_CLASSES, load_water_class
@@ -174,8 +178,36 @@ def calibration_section(views: int = 30) -> str:
     return "\n".join(lines)
 
 
+def dataset_section(spec: str = "test", workers: int = 2) -> str:
+    """Generation of a dataset spec: wall time, frames per second and the largest worker's memory."""
+    spec_obj = load_spec(spec)
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        generate(spec, Path(tmp), workers=workers)
+        elapsed = time.perf_counter() - start
+        check_dataset(tmp)
+    frames = spec_obj.scenes * spec_obj.frames_per_scene
+    # ru_maxrss of the children: the peak resident memory of the largest worker process (KiB on Linux).
+    worker_peak_mib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    return "\n".join(
+        [
+            "## Dataset generation (issue 3)",
+            "",
+            f"Command: `make bench` (the same as `maris dataset generate {spec} --workers {workers}` into a temporary directory, "
+            f"then `maris dataset check`), {datetime.date.today().isoformat()}.  ",
+            f"Machine: {machine_description()}.",
+            "",
+            "| spec | scenes x frames | wall time | stereo frames/s | largest worker's peak memory |",
+            "| --- | --- | ---: | ---: | ---: |",
+            f"| datasets/{spec}.yaml | {spec_obj.scenes} x {spec_obj.frames_per_scene} | {elapsed:.0f} s | {frames / elapsed:.1f} | {worker_peak_mib:.0f} MiB |",
+        ]
+    )
+
+
 def run(out: Path, frames: int = 40) -> None:
     """Measure and write the benchmark sections of the page."""
+    # First: its memory figure reads the peak of this process's children, and no other child may precede.
+    dataset = dataset_section()
     results = measure_rendering(frames)
     results.append(measure_parallel(frames))
     baseline = results[0]
@@ -199,6 +231,7 @@ def run(out: Path, frames: int = 40) -> None:
         lines.append(f"| {r.name} | {r.fps:.1f} | {r.ms_median:.1f} | {baseline.fps / r.fps:.2f}x |")
     write_section(out, "rendering", "\n".join(lines))
     write_section(out, "calibration", calibration_section())
+    write_section(out, "dataset", dataset)
     log.info("wrote %s", out)
     for r in results:
         print(f"{r.name:55s} {r.fps:6.1f} fps  {r.ms_median:6.1f} ms")

@@ -66,6 +66,23 @@ def _dataset_check(args: argparse.Namespace) -> None:
     print(f"{args.dir}: OK\n{check_dataset(args.dir).text()}")
 
 
+def _eval(args: argparse.Namespace) -> None:
+    from maris_vision.datasets import evaluate
+
+    if args.compare:
+        print(evaluate.compare(*args.compare))
+        return
+    if args.dataset is None or args.out is None:
+        raise MarisError("maris eval needs DATASET_DIR and --out OUT_DIR (or --compare OUT_A OUT_B)")
+    summary = evaluate.evaluate(args.dataset, args.out, method=args.method, limit=args.limit)
+    overall = summary["overall"]
+    print(
+        f"{args.out}: {overall['frames']} frames; grasp-ready {overall.get('grasp_ready_10mm_5deg', float('nan')):.3f}, "
+        f"5 cm/5 deg {overall.get('rbot_5cm_5deg', float('nan')):.3f}, median translation error "
+        f"{overall.get('translation_error_mm_median', float('nan')):.1f} mm; report in {args.out}/report.md"
+    )
+
+
 def _bench(args: argparse.Namespace) -> None:
     from maris_vision import bench
 
@@ -121,6 +138,14 @@ def build_parser() -> argparse.ArgumentParser:
     check = dataset.add_parser("check", help="verify a dataset's integrity and print a summary")
     check.add_argument("dir", type=Path)
     check.set_defaults(func=_dataset_check)
+
+    evaluation = sub.add_parser("eval", help="run a method over a dataset as it would run live, and report")
+    evaluation.add_argument("dataset", nargs="?", type=Path, help="dataset directory")
+    evaluation.add_argument("--out", type=Path, help="report directory")
+    evaluation.add_argument("--method", default="icp-baseline", help="registered method name")
+    evaluation.add_argument("--limit", type=int, help="evaluate at most N frames")
+    evaluation.add_argument("--compare", nargs=2, metavar=("OUT_A", "OUT_B"), help="print two reports side by side")
+    evaluation.set_defaults(func=_eval)
 
     bench = sub.add_parser("bench", help="measure rendering throughput and write docs/benchmarks.md")
     bench.add_argument("--out", default="docs/benchmarks.md")

@@ -82,11 +82,14 @@ def list_objects() -> list[str]:
     return sorted(p.parent.name for p in OBJECTS_DIR.glob("*/object.yaml"))
 
 
-def load_object(name_or_path: str | Path) -> ObjectModel:
-    """Load a library object by name, an object.yaml (or its folder), or a new mesh file."""
+def load_object(name_or_path: str | Path, mesh_unit_m: float = 1.0) -> ObjectModel:
+    """Load a library object by name, an object.yaml (or its folder), or a new mesh file.
+
+    `mesh_unit_m` is the length of a mesh-file unit in metres (0.001 for BOP's millimetre PLYs).
+    """
     path = _resolve(name_or_path)
     if path.suffix.lower() in MESH_SUFFIXES:
-        return _from_mesh(path)
+        return _from_mesh(path, mesh_unit_m)
     return _from_yaml(path)
 
 
@@ -144,9 +147,11 @@ def _mass_properties(mesh: trimesh.Trimesh, density: float, path: Path):
     return float(solid.mass), np.array(solid.center_mass), np.array(solid.moment_inertia)
 
 
-def _from_mesh(path: Path) -> ObjectModel:
+def _from_mesh(path: Path, unit_m: float = 1.0) -> ObjectModel:
     """A model for a mesh file never seen before: default density and colour, no symmetries."""
     mesh = _read_mesh(path)
+    if unit_m != 1.0:
+        mesh.apply_scale(unit_m)
     mass, com, inertia = _mass_properties(mesh, DEFAULT_DENSITY_KG_M3, path)
     v = np.array(mesh.vertices, dtype=float)
     return ObjectModel(

@@ -23,6 +23,7 @@ import logging
 import os
 import shutil
 from collections.abc import Iterator, Mapping, Sequence
+import dataclasses
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -36,7 +37,7 @@ from numpy.typing import NDArray
 
 from maris_vision.errors import MarisError
 from maris_vision.geometry import make_T
-from maris_vision.objects import ContinuousSymmetry, ObjectModel
+from maris_vision.objects import ContinuousSymmetry, ObjectModel, load_object
 from maris_vision.render.stereo import LIGHTING_MODES, SIDES
 from maris_vision.rig import StereoRig
 
@@ -499,6 +500,17 @@ class BopStereoDataset:
     def model_path(self, obj_id: int) -> Path:
         """PLY mesh of an object (millimetres, as BOP stores it)."""
         return self.dir / MODELS_DIR / f"obj_{obj_id:06d}.ply"
+
+    def model(self, obj_id: int) -> ObjectModel:
+        """An object as the dataset stores it (mesh in metres, symmetries from models_info.json)."""
+        entry = self.models_info().get(obj_id)
+        if entry is None:
+            raise MarisError(f"obj_id {obj_id} is not in {MODELS_INFO_FILE}", self.dir / MODELS_DIR)
+        model = load_object(self.model_path(obj_id), mesh_unit_m=0.001)
+        return dataclasses.replace(
+            model, name=f"obj_{obj_id:06d}", symmetries_continuous=entry.symmetries_continuous,
+            symmetries_discrete=entry.symmetries_discrete,
+        )  # fmt: skip
 
     def scenes(self) -> list[int]:
         """Ids of the finished scenes of the split, sorted (unfinished ones are left out)."""

@@ -9,18 +9,10 @@ import pytest
 from maris_vision.datasets.bop import BopStereoDataset
 from maris_vision.datasets.check import check_dataset
 from maris_vision.datasets.generator import generate
-from maris_vision.datasets.spec import load_spec
 from maris_vision.errors import MarisError
 from maris_vision.geometry import transform_points
 from maris_vision.objects import load_object
 from maris_vision.render.stereo import SIDES
-
-
-@pytest.fixture(scope="module")
-def smoke(tmp_path_factory):
-    out = tmp_path_factory.mktemp("smoke")
-    assert generate("smoke", out, workers=1) == load_spec("smoke").scenes
-    return out
 
 
 def _files(root):

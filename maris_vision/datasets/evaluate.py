@@ -1,0 +1,267 @@
+"""`maris eval`: run a method over a dataset exactly as it would run live, and report how it did.
+
+Frames go to the method in order, scene by scene, with only what a live system has (raw images,
+the rig file, the object mesh, the robot state); the ground truth is used afterwards, to score,
+and before, only for the first frame's pose of a method that declares `needs_first_pose`.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import logging
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+from tqdm import tqdm
+
+from maris_vision.datasets.bop import BopStereoDataset
+from maris_vision.datasets.check import DISTANCE_EDGES_M, OCCLUSION_EDGES, splits
+from maris_vision.datasets.methods import METHODS, make_method
+from maris_vision.datasets.methods.base import Estimate, LiveFrame
+from maris_vision.datasets.metrics import (
+    FrameErrors,
+    Symmetry,
+    TrackedFrame,
+    auc,
+    band,
+    breakdown,
+    confident_wrong_rate,
+    frame_errors,
+    sequence_figures,
+)
+from maris_vision.errors import MarisError
+from maris_vision.geometry import transform_points
+
+log = logging.getLogger(__name__)
+
+GRASP_RANGE_M = 1.2  # the grasp-ready figure of the acceptance tables counts frames within this range
+ADD_AUC_MAX_M = 0.10  # AUC of ADD(-S) up to 10 cm, as YCB-Video reports it
+POINTS_FOR_METRICS = 2000  # model vertices used for ADD/ADD-S/MSSD/MSPD (deterministic subsample)
+
+
+@dataclass
+class FrameRecord:
+    """One evaluated frame: conditions, ground truth, the method's answer and its errors."""
+
+    scene_id: int
+    im_id: int
+    obj_id: int
+    water: str
+    lighting: str
+    time_s: float
+    distance_m: float
+    occlusion: float
+    estimated: bool
+    state: str
+    score: float
+    time_ms: float
+    errors: FrameErrors | None
+    T_est: list[list[float]] | None
+
+
+def _live(sample) -> LiveFrame:
+    robot = sample.robot
+    return LiveFrame(
+        rgb=sample.rgb,
+        stamp_ns=int(robot["stamp_ns"]),
+        joint_names=tuple(robot["joint_names"]),
+        joint_angles=np.asarray(robot["joint_angles"], dtype=float),
+        T_world_vehicle_nav=np.asarray(robot["T_world_vehicle_nav"], dtype=float).reshape(4, 4),
+    )
+
+
+def _points(vertices: np.ndarray) -> np.ndarray:
+    step = max(1, len(vertices) // POINTS_FOR_METRICS)
+    return np.asarray(vertices[::step], dtype=float)
+
+
+def run_method(dataset_dir: Path, method_name: str, limit: int | None = None) -> tuple[list[FrameRecord], dict]:
+    """Run a method over every finished scene; returns the frame records and the dataset's context."""
+    split = _one_split(dataset_dir)
+    dataset = BopStereoDataset(dataset_dir, split)
+    rig = dataset.rig()
+    models = {obj_id: dataset.model(obj_id) for obj_id in dataset.models_info()}
+    symmetries = {obj_id: Symmetry.of(model) for obj_id, model in models.items()}
+    records: list[FrameRecord] = []
+    total = sum(1 for _ in dataset.scenes())
+    for scene_id in tqdm(dataset.scenes(), total=total, desc=f"eval {method_name}", unit="scene"):
+        conditions = dataset.conditions(scene_id)
+        method = make_method(method_name)
+        for n, sample in enumerate(dataset.frames(scene_id)):
+            if limit is not None and len(records) >= limit:
+                return records, {"split": split, "rig": rig, "models": models}
+            gt = sample.gt["left"][0]
+            model = models[gt.obj_id]
+            if n == 0:
+                method.start_sequence(rig, model, gt.T_cam_obj if method.needs_first_pose else None)
+            t0 = time.perf_counter()
+            estimate = method.process(_live(sample))
+            elapsed_ms = 1000 * (time.perf_counter() - t0)
+            records.append(_record(scene_id, sample, gt, model, symmetries[gt.obj_id], conditions, estimate, elapsed_ms, rig.K1))
+    return records, {"split": split, "rig": rig, "models": models}
+
+
+def _one_split(dataset_dir: Path) -> str:
+    if not Path(dataset_dir).is_dir():
+        raise MarisError("dataset directory not found", dataset_dir)
+    found = splits(Path(dataset_dir))
+    if len(found) != 1:
+        raise MarisError(f"expected one split folder, found {found}", dataset_dir)
+    return found[0]
+
+
+def _record(scene_id, sample, gt, model, symmetry, conditions, estimate: Estimate | None, elapsed_ms: float, K) -> FrameRecord:
+    errors = None
+    if estimate is not None:
+        errors = frame_errors(estimate.T_cam_left_obj, gt.T_cam_obj, _points(model.vertices), K, model.diameter_m, symmetry)
+    return FrameRecord(
+        scene_id=scene_id,
+        im_id=sample.im_id,
+        obj_id=gt.obj_id,
+        water=str(conditions.water.get("name", "?")),
+        lighting=conditions.lighting,
+        time_s=int(sample.robot["stamp_ns"]) * 1e-9,
+        distance_m=float(np.linalg.norm(gt.T_cam_obj[:3, 3])),
+        occlusion=1.0 - gt.visib_fract,
+        estimated=estimate is not None,
+        state=estimate.state if estimate is not None else "searching",
+        score=float(estimate.score) if estimate is not None else 0.0,
+        time_ms=elapsed_ms,
+        errors=errors,
+        T_est=estimate.T_cam_left_obj.tolist() if estimate is not None else None,
+    )
+
+
+def figures(records: list[FrameRecord]) -> dict:
+    """The issue's figures over a group of frames (a frame without an estimate counts as a failure)."""
+    n = len(records)
+    if n == 0:
+        return {"frames": 0}
+    scored = [r.errors for r in records if r.errors is not None]
+    near = [r for r in records if r.distance_m <= GRASP_RANGE_M]
+
+    def rate(items, test) -> float:
+        return sum(1 for r in items if r.errors is not None and test(r.errors)) / len(items) if items else float("nan")
+
+    sequences = {}
+    for r in records:
+        sequences.setdefault(r.scene_id, []).append(TrackedFrame(r.time_s, r.state, r.errors.translation_m if r.errors else np.inf))
+    seq = [sequence_figures(frames) for frames in sequences.values()]
+    locks = [s.time_to_first_lock_s for s in seq if s.initialised]
+    return {
+        "frames": n,
+        "estimated_fraction": len(scored) / n,
+        "rbot_5cm_5deg": rate(records, lambda e: e.rbot_success),
+        "grasp_ready_10mm_5deg": rate(records, lambda e: e.grasp_ready),
+        "grasp_ready_within_1.2m": rate(near, lambda e: e.grasp_ready),
+        "add_s_below_0.1d": rate(records, lambda e: e.add_success),
+        "auc_add_s_10cm": auc([e.add_or_add_s_m for e in scored] + [np.inf] * (n - len(scored)), ADD_AUC_MAX_M),
+        "rotation_error_deg_median": float(np.median([e.rotation_deg for e in scored])) if scored else float("nan"),
+        "translation_error_mm_median": float(1000 * np.median([e.translation_m for e in scored])) if scored else float("nan"),
+        "translation_error_mm_mean": float(1000 * np.mean([e.translation_m for e in scored])) if scored else float("nan"),
+        "mssd_mm_median": float(1000 * np.median([e.mssd_m for e in scored])) if scored else float("nan"),
+        "mspd_px_median": float(np.median([e.mspd_px for e in scored])) if scored else float("nan"),
+        "initialisation_success": sum(s.initialised for s in seq) / len(seq),
+        "time_to_first_lock_s_median": float(np.median(locks)) if locks else float("inf"),
+        "confident_but_wrong_rate": confident_wrong_rate(seq),
+        "time_ms_mean": float(np.mean([r.time_ms for r in records])),
+        "time_ms_p95": float(np.percentile([r.time_ms for r in records], 95)),
+    }
+
+
+def report(records: list[FrameRecord]) -> dict:
+    """All figures, overall and by water class, lighting, distance band and occlusion band."""
+    return {
+        "overall": figures(records),
+        "by_water": breakdown(records, lambda r: r.water, figures),
+        "by_lighting": breakdown(records, lambda r: r.lighting, figures),
+        "by_distance_m": breakdown(records, lambda r: band(r.distance_m, DISTANCE_EDGES_M), figures),
+        "by_occlusion": breakdown(records, lambda r: band(r.occlusion, OCCLUSION_EDGES), figures),
+    }
+
+
+def write_results_csv(path: Path, records: list[FrameRecord]) -> None:
+    """BOP results format: scene_id,im_id,obj_id,score,R,t,time (left camera, R row-major, t in mm, time in s)."""
+    with path.open("w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["scene_id", "im_id", "obj_id", "score", "R", "t", "time"])
+        for r in records:
+            if r.T_est is None:
+                continue
+            T = np.asarray(r.T_est)
+            writer.writerow([
+                r.scene_id, r.im_id, r.obj_id, f"{r.score:.6f}",
+                " ".join(f"{v:.9f}" for v in T[:3, :3].ravel()), " ".join(f"{v:.6f}" for v in 1000 * T[:3, 3]),
+                f"{r.time_ms / 1000:.6f}",
+            ])  # fmt: skip
+
+
+def evaluate(dataset_dir: str | Path, out_dir: str | Path, method: str = "icp-baseline", limit: int | None = None) -> dict:
+    """`maris eval`: run, score, and write results.csv, report.json, report.md and its plots."""
+    if method not in METHODS:
+        raise MarisError(f"unknown method {method!r}; known: {sorted(METHODS)}")
+    dataset_dir, out_dir = Path(dataset_dir), Path(out_dir)
+    records, context = run_method(dataset_dir, method, limit)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_results_csv(out_dir / "results.csv", records)
+    summary = {"method": method, "dataset": str(dataset_dir), "split": context["split"], **report(records)}
+    (out_dir / "report.json").write_text(json.dumps(summary, indent=2, default=_json_default))
+    (out_dir / "frames.json").write_text(json.dumps([asdict(r) for r in records], default=_json_default))
+    from maris_vision.datasets import report_plots  # matplotlib only when a report is written
+
+    plots = report_plots.write_plots(out_dir, records, BopStereoDataset(dataset_dir, context["split"]), context)
+    (out_dir / "report.md").write_text(report_plots.markdown(summary, plots))
+    return summary
+
+
+def _json_default(value):
+    if isinstance(value, float | np.floating):
+        return float(value)
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    raise TypeError(f"not JSON serialisable: {type(value)}")
+
+
+COMPARED = (
+    "frames", "grasp_ready_within_1.2m", "grasp_ready_10mm_5deg", "rbot_5cm_5deg", "add_s_below_0.1d", "auc_add_s_10cm",
+    "translation_error_mm_median", "rotation_error_deg_median", "confident_but_wrong_rate", "time_ms_mean",
+)  # fmt: skip
+
+
+def compare(out_a: str | Path, out_b: str | Path) -> str:
+    """`maris eval --compare A B`: the main figures of two reports side by side, overall and by water class."""
+    reports = []
+    for out in (Path(out_a), Path(out_b)):
+        path = out / "report.json"
+        if not path.is_file():
+            raise MarisError("no report.json (run `maris eval` first)", out)
+        reports.append(json.loads(path.read_text()))
+    a, b = reports
+    rows = [f"{'figure':34s} {a['method']:>16s} {b['method']:>16s}"]
+    groups = [("overall", a["overall"], b["overall"])]
+    groups += [(f"water {w}", a["by_water"][w], b["by_water"].get(w, {})) for w in a["by_water"]]
+    for title, fa, fb in groups:
+        rows.append(f"-- {title}")
+        for key in COMPARED:
+            rows.append(f"{key:34s} {_fmt(fa.get(key)):>16s} {_fmt(fb.get(key)):>16s}")
+    return "\n".join(rows)
+
+
+def _fmt(value) -> str:
+    return "-" if value is None else f"{value:.3f}" if isinstance(value, float) else str(value)
+
+
+def outline(image_bgr: np.ndarray, model_vertices: np.ndarray, faces: np.ndarray, T_cam_obj: np.ndarray, K, D, colour) -> np.ndarray:
+    """Draw the projected model's outline (through the lens) over an image."""
+    p = transform_points(T_cam_obj, model_vertices)
+    if np.any(p[:, 2] <= 0.01):
+        return image_bgr
+    uv, _ = cv2.projectPoints(p, np.zeros(3), np.zeros(3), K, D)
+    mask = np.zeros(image_bgr.shape[:2], np.uint8)
+    cv2.fillPoly(mask, list(np.round(uv.reshape(-1, 2)[faces] * 16).astype(np.int32)), 1, shift=4)
+    contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    return cv2.drawContours(image_bgr, contours, -1, colour, 2)
