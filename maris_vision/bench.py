@@ -25,6 +25,7 @@ import numpy as np
 
 from maris_vision.calib.underwater import calibrate_underwater
 from maris_vision.datasets.check import check_dataset
+from maris_vision.datasets.evaluate import evaluate
 from maris_vision.datasets.generator import generate
 from maris_vision.datasets.spec import load_spec
 from maris_vision.render.scene import DEFAULT_ARM_POSTURE, DEFAULT_FINGERS, build_default_world
@@ -178,17 +179,56 @@ def calibration_section(views: int = 30) -> str:
     return "\n".join(lines)
 
 
-def dataset_section(spec: str = "test", workers: int = 2) -> str:
-    """Generation of a dataset spec: wall time, frames per second and the largest worker's memory."""
+def dataset_sections(spec: str = "test", workers: int = 2, methods: tuple[str, ...] = ("icp-baseline",)) -> tuple[str, str]:
+    """Generate a spec (wall time, frames/s, the largest worker's memory), then evaluate methods on it."""
     spec_obj = load_spec(spec)
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
-        generate(spec, Path(tmp), workers=workers)
+        generate(spec, Path(tmp) / "dataset", workers=workers)
         elapsed = time.perf_counter() - start
-        check_dataset(tmp)
+        check_dataset(Path(tmp) / "dataset")
+        # ru_maxrss of the children: the peak resident memory of the largest worker process (KiB on Linux).
+        worker_peak_mib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+        reports = {m: evaluate(Path(tmp) / "dataset", Path(tmp) / m, method=m) for m in methods}
     frames = spec_obj.scenes * spec_obj.frames_per_scene
-    # ru_maxrss of the children: the peak resident memory of the largest worker process (KiB on Linux).
-    worker_peak_mib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    return _generation_text(spec, spec_obj, workers, elapsed, frames, worker_peak_mib), _evaluation_text(spec, reports)
+
+
+EVAL_FIGURES = (
+    ("grasp-ready (10 mm, 5 deg), frames within 1.2 m", "grasp_ready_within_1.2m", "{:.1%}"),
+    ("grasp-ready (10 mm, 5 deg), all frames", "grasp_ready_10mm_5deg", "{:.1%}"),
+    ("5 cm / 5 deg (RBOT)", "rbot_5cm_5deg", "{:.1%}"),
+    ("ADD(-S) < 0.1 d", "add_s_below_0.1d", "{:.1%}"),
+    ("AUC of ADD(-S) to 10 cm", "auc_add_s_10cm", "{:.3f}"),
+    ("median translation error", "translation_error_mm_median", "{:.1f} mm"),
+    ("median rotation error", "rotation_error_deg_median", "{:.2f} deg"),
+    ("confident but wrong (tracking, > 5 cm)", "confident_but_wrong_rate", "{:.1%}"),
+    ("time per frame (mean / p95)", None, None),
+)
+
+
+def _evaluation_text(spec: str, reports: dict[str, dict]) -> str:
+    """The evaluation table: one column per water class and overall, per method."""
+    lines = [
+        "## Evaluation on the test set (issue 3)",
+        "",
+        f"Command: `make bench` (the same as `maris eval DATASET --method M` on datasets/{spec}.yaml, generated as above), "
+        f"{datetime.date.today().isoformat()}.  ",
+        f"Machine: {machine_description()}.",
+    ]
+    for method, report in reports.items():
+        groups = {**report["by_water"], "all": report["overall"]}
+        lines += ["", f"### `{method}`", "", "| figure | " + " | ".join(groups) + " |", "| --- |" + " ---: |" * len(groups)]
+        for title, key, fmt in EVAL_FIGURES:
+            if key is None:
+                cells = [f"{g['time_ms_mean']:.0f} / {g['time_ms_p95']:.0f} ms" for g in groups.values()]
+            else:
+                cells = [fmt.format(g[key]) if g.get(key) is not None else "-" for g in groups.values()]
+            lines.append(f"| {title} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _generation_text(spec: str, spec_obj, workers: int, elapsed: float, frames: int, worker_peak_mib: float) -> str:
     return "\n".join(
         [
             "## Dataset generation (issue 3)",
@@ -207,7 +247,7 @@ def dataset_section(spec: str = "test", workers: int = 2) -> str:
 def run(out: Path, frames: int = 40) -> None:
     """Measure and write the benchmark sections of the page."""
     # First: its memory figure reads the peak of this process's children, and no other child may precede.
-    dataset = dataset_section()
+    dataset, evaluation = dataset_sections()
     results = measure_rendering(frames)
     results.append(measure_parallel(frames))
     baseline = results[0]
@@ -232,6 +272,7 @@ def run(out: Path, frames: int = 40) -> None:
     write_section(out, "rendering", "\n".join(lines))
     write_section(out, "calibration", calibration_section())
     write_section(out, "dataset", dataset)
+    write_section(out, "evaluation", evaluation)
     log.info("wrote %s", out)
     for r in results:
         print(f"{r.name:55s} {r.fps:6.1f} fps  {r.ms_median:6.1f} ms")

@@ -5,7 +5,9 @@ error is 8-27 mm per frame (mean 18 mm). Most of it is the stereo, not the regis
 the shiny, nearly textureless pipe about 1.4 px of disparity too far (its specular band appears
 behind the surface), and ICP follows the cloud. Broken variants fail clearly: without the
 navigation-based prediction the error reaches 17-21 cm, with ICP started from T_obj_cam (or its
-result inverted) about 2 m. The smoke rig's R1 is the identity, so the R1^T rotation is checked on a
+result inverted) about 2 m. Without ICP at all (navigation dead reckoning from the true first pose)
+these three-frame scenes stay within 23 mm, so the perturbed-start test is the one that needs the
+registration to work. The smoke rig's R1 is the identity, so the R1^T rotation is checked on a
 synthetic rotated rig instead (about 1 mm from the true plane; 31 mm without R1^T).
 """
 
@@ -14,7 +16,6 @@ import numpy as np
 import pytest
 
 from maris_vision.datasets.bop import BopStereoDataset
-from maris_vision.datasets.generator import generate
 from maris_vision.datasets.methods.base import LiveFrame
 from maris_vision.datasets.methods.icp_baseline import (
     IcpBaseline,
@@ -32,11 +33,9 @@ TOLERANCE_M = 0.03
 
 
 @pytest.fixture(scope="module")
-def smoke(tmp_path_factory):
-    """The smoke dataset, rendered once for this module."""
-    out = tmp_path_factory.mktemp("smoke_icp")
-    generate("smoke", out)
-    return BopStereoDataset(out, "test")
+def smoke_dataset(smoke):
+    """The session's smoke dataset, opened for reading."""
+    return BopStereoDataset(smoke, "test")
 
 
 @pytest.fixture(scope="module")
@@ -62,13 +61,13 @@ def _axis_angle_deg(T_a, T_b) -> float:
 
 
 @pytest.fixture(scope="module")
-def tracked(smoke, model):
+def tracked(smoke_dataset, model):
     """Per frame of every smoke scene, in order: (sample, estimate) from the first frame's true pose."""
-    rig = smoke.rig()
+    rig = smoke_dataset.rig()
     results = []
-    for scene_id in smoke.scenes():
+    for scene_id in smoke_dataset.scenes():
         method = IcpBaseline()
-        for i, sample in enumerate(smoke.frames(scene_id)):
+        for i, sample in enumerate(smoke_dataset.frames(scene_id)):
             if i == 0:
                 method.start_sequence(rig, model, sample.gt["left"][0].T_cam_obj)
             results.append((sample, method.process(_live(sample))))
@@ -92,14 +91,14 @@ def test_tracks_the_smoke_frames_within_3_cm(tracked):
         assert np.allclose(e.T_cam_left_obj[:3, :3] @ e.T_cam_left_obj[:3, :3].T, np.eye(3), atol=1e-9)
 
 
-def test_a_perturbed_start_converges(smoke, model, tracked):
+def test_a_perturbed_start_converges(smoke_dataset, model, tracked):
     """From 2 cm and 3 degrees off, ICP ends nearer the estimate it gives from the true start than it began.
 
     That estimate, not the ground truth, is the target: it carries the stereo's bias (about 2 cm on
     these frames), so from 2 cm away the estimate gets no closer to the truth on average, only to
     where the data put the object.
     """
-    rig = smoke.rig()
+    rig = smoke_dataset.rig()
     first = [(s, e) for s, e in tracked if s.im_id == 0]
     start_pos, end_pos, start_axis, end_axis = [], [], [], []
     for sample, reference in first:
@@ -125,9 +124,9 @@ def test_a_perturbed_start_converges(smoke, model, tracked):
     assert np.mean(end_axis) < 0.75 * np.mean(start_axis)
 
 
-def test_black_images_are_lost_without_error(smoke, model):
-    sample = next(smoke.frames(smoke.scenes()[0]))
-    rig = smoke.rig()
+def test_black_images_are_lost_without_error(smoke_dataset, model):
+    sample = next(smoke_dataset.frames(smoke_dataset.scenes()[0]))
+    rig = smoke_dataset.rig()
     method = IcpBaseline()
     T0 = sample.gt["left"][0].T_cam_obj
     method.start_sequence(rig, model, T0)
