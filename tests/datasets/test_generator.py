@@ -91,3 +91,22 @@ def test_ray_generation_gives_the_same_dataset(smoke, tmp_path):
     out = tmp_path / "ray"
     assert generate("smoke", out, workers=2, ray_address="local") == 2
     assert _files(out) == _files(smoke)
+
+
+def test_an_object_never_seen_before_given_as_a_mesh_file(tmp_path):
+    import trimesh
+
+    from maris_vision.datasets.bop import BopStereoDataset
+
+    trimesh.creation.cylinder(radius=0.06, height=0.3, sections=48).export(tmp_path / "canister.stl")
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(
+        "name: mesh\nseed: 2\nobjects: [canister.stl]\nwater: [clear]\nscenes: 1\nframes_per_scene: 2\ndistance_m: [0.9, 1.2]\n"
+    )
+    out = tmp_path / "out"
+    assert generate(spec, out) == 1
+    dataset = BopStereoDataset(out, "test")
+    info = dataset.models_info()[1]
+    assert info.diameter_m == pytest.approx(np.hypot(0.12, 0.3), rel=1e-3)
+    sample = next(dataset.frames(0))
+    assert sample.gt["left"][0].visib_fract > 0.5
