@@ -240,6 +240,8 @@ def compare(out_a: str | Path, out_b: str | Path) -> str:
         if not path.is_file():
             raise MarisError("no report.json (run `maris eval` first)", out)
         reports.append(json.loads(path.read_text()))
+    from maris_vision.datasets.report_plots import fmt
+
     a, b = reports
     rows = [f"{'figure':34s} {a['method']:>16s} {b['method']:>16s}"]
     groups = [("overall", a["overall"], b["overall"])]
@@ -247,12 +249,8 @@ def compare(out_a: str | Path, out_b: str | Path) -> str:
     for title, fa, fb in groups:
         rows.append(f"-- {title}")
         for key in COMPARED:
-            rows.append(f"{key:34s} {_fmt(fa.get(key)):>16s} {_fmt(fb.get(key)):>16s}")
+            rows.append(f"{key:34s} {fmt(fa.get(key)):>16s} {fmt(fb.get(key)):>16s}")
     return "\n".join(rows)
-
-
-def _fmt(value) -> str:
-    return "-" if value is None else f"{value:.3f}" if isinstance(value, float) else str(value)
 
 
 def outline(image_bgr: np.ndarray, model_vertices: np.ndarray, faces: np.ndarray, T_cam_obj: np.ndarray, K, D, colour) -> np.ndarray:

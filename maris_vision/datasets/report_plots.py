@@ -37,10 +37,7 @@ def _error_vs_distance(path: Path, records) -> Path:
     ax.axhline(10, color="k", lw=0.8, ls="--", label="grasp-ready 10 mm")
     ax.set(xlabel="camera-to-object range (m)", ylabel="translation error (mm)", yscale="log", title="Error vs distance")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def _success_vs_water(path: Path, records) -> Path:
@@ -54,10 +51,7 @@ def _success_vs_water(path: Path, records) -> Path:
     ax.set_xticks(np.arange(len(waters)) + width, waters)
     ax.set(ylim=(0, 1), ylabel="success rate", title="Success vs water class")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def _error_over_time(path: Path, records) -> Path:
@@ -68,6 +62,10 @@ def _error_over_time(path: Path, records) -> Path:
     ax.set(xlabel="time (s)", ylabel="translation error (mm)", yscale="log", title="Error over time, per scene")
     if len({r.scene_id for r in records}) <= 12:
         ax.legend(fontsize=7)
+    return _save(fig, path)
+
+
+def _save(fig, path: Path) -> Path:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -104,17 +102,18 @@ def markdown(summary: dict, plots: dict[str, str]) -> str:
     """The report page: headline figures, breakdowns as tables, the plots."""
     overall = summary["overall"]
     lines = [f"# Evaluation of `{summary['method']}`", "", f"Dataset `{summary['dataset']}`, split `{summary['split']}`.", ""]
-    lines += ["| figure | value |", "| --- | ---: |"] + [f"| {k} | {_fmt(v)} |" for k, v in overall.items()] + [""]
+    lines += ["| figure | value |", "| --- | ---: |"] + [f"| {k} | {fmt(v)} |" for k, v in overall.items()] + [""]
     keys = ("frames", "grasp_ready_10mm_5deg", "rbot_5cm_5deg", "add_s_below_0.1d", "translation_error_mm_median", "confident_but_wrong_rate")
     for title, group in (("water class", "by_water"), ("lighting", "by_lighting"), ("distance (m)", "by_distance_m"), ("occlusion", "by_occlusion")):
         lines += [f"## By {title}", "", "| " + " | ".join((title,) + keys) + " |", "|" + " --- |" * (len(keys) + 1)]
         for name, figs in summary[group].items():
-            lines.append("| " + " | ".join([name] + [_fmt(figs.get(k)) for k in keys]) + " |")
+            lines.append("| " + " | ".join([name] + [fmt(figs.get(k)) for k in keys]) + " |")
         lines.append("")
     for title, file in plots.items():
         lines += [f"## {title[0].upper() + title[1:]}", "", f"![{title}]({file})", ""]
     return "\n".join(lines)
 
 
-def _fmt(value) -> str:
+def fmt(value) -> str:
+    """A figure for a table: floats to three decimals, missing values as a dash."""
     return "-" if value is None else f"{value:.3f}" if isinstance(value, float) else str(value)
