@@ -20,10 +20,12 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+import cv2
 import mujoco
 import numpy as np
 
 from maris_vision.calib.underwater import calibrate_underwater
+from maris_vision.errors import MarisError
 from maris_vision.datasets.check import check_dataset
 from maris_vision.datasets.evaluate import evaluate
 from maris_vision.datasets.generator import generate
@@ -244,10 +246,8 @@ def _generation_text(spec: str, spec_obj, workers: int, elapsed: float, frames: 
     )
 
 
-def run(out: Path, frames: int = 40) -> None:
-    """Measure and write the benchmark sections of the page."""
-    # First: its memory figure reads the peak of this process's children, and no other child may precede.
-    dataset, evaluation = dataset_sections()
+def rendering_section(frames: int) -> str:
+    """Rendering throughput, single process per water class and the machine's throughput, vs the baseline."""
     results = measure_rendering(frames)
     results.append(measure_parallel(frames))
     baseline = results[0]
@@ -269,10 +269,65 @@ def run(out: Path, frames: int = 40) -> None:
     ]
     for r in results:
         lines.append(f"| {r.name} | {r.fps:.1f} | {r.ms_median:.1f} | {baseline.fps / r.fps:.2f}x |")
-    write_section(out, "rendering", "\n".join(lines))
-    write_section(out, "calibration", calibration_section())
-    write_section(out, "dataset", dataset)
-    write_section(out, "evaluation", evaluation)
-    log.info("wrote %s", out)
-    for r in results:
         print(f"{r.name:55s} {r.fps:6.1f} fps  {r.ms_median:6.1f} ms")
+    return "\n".join(lines)
+
+
+def arm_mask_section(repeats: int = 300) -> str:
+    """The kinematic arm mask: recall against the renderer's arm pixels and time per stereo pair."""
+    from maris_vision.perception.arm_mask import ArmMasker
+    from maris_vision.render.stereo import arm_mask
+
+    world, data = _default_scene()
+    with StereoRenderer(world, None, seed=0) as renderer:
+        frame = renderer.render(data)
+        masker = ArmMasker(renderer.rig, renderer.robot)
+        masks = masker.masks(frame.robot.joint_names, frame.robot.joint_angles)
+        start = time.perf_counter()
+        for _ in range(repeats):
+            masker.masks(frame.robot.joint_names, frame.robot.joint_angles)
+        ms = 1000 * (time.perf_counter() - start) / repeats
+        rig, rows = renderer.rig, []
+        for side in SIDES:
+            K, D, R, P = (rig.K1, rig.D1, rig.R1, rig.P1) if side == "left" else (rig.K2, rig.D2, rig.R2, rig.P2)
+            mx, my = cv2.initUndistortRectifyMap(K, D, R, P[:, :3], rig.size, cv2.CV_32FC1)
+            truth = cv2.remap(arm_mask(frame.camera(side).labels).astype(np.uint8), mx, my, cv2.INTER_NEAREST).astype(bool)
+            recall = (masks[side] & truth).sum() / truth.sum()
+            rows.append(f"| {side} | {recall:.3f} | {masks[side].sum() / truth.sum():.2f} |")
+    return "\n".join(
+        [
+            "## Arm and hand mask from kinematics (issue 4)",
+            "",
+            f"Command: `make bench` (or `maris bench --only arm_mask`), {datetime.date.today().isoformat()}.  ",
+            f"Machine: {machine_description()}.",
+            "",
+            f"Default scene, margins 10 mm and 3 px; truth: the renderer's arm labels, rectified. Time per stereo pair "
+            f"(both masks, FK included), mean of {repeats}: **{ms:.2f} ms** (target <= 3 ms).",
+            "",
+            "| camera | recall (target >= 0.98) | mask area / arm area |",
+            "| --- | ---: | ---: |",
+            *rows,
+        ]
+    )
+
+
+SECTIONS = ("dataset", "rendering", "calibration", "arm_mask")
+
+
+def run(out: Path, frames: int = 40, only: tuple[str, ...] = SECTIONS) -> None:
+    """Measure and write the benchmark sections of the page (all, or those named in `only`)."""
+    unknown = set(only) - set(SECTIONS)
+    if unknown:
+        raise MarisError(f"unknown bench sections {sorted(unknown)}; known: {list(SECTIONS)}")
+    # Dataset first: its memory figure reads the peak of this process's children, and no other child may precede.
+    if "dataset" in only:
+        dataset, evaluation = dataset_sections()
+        write_section(out, "dataset", dataset)
+        write_section(out, "evaluation", evaluation)
+    if "rendering" in only:
+        write_section(out, "rendering", rendering_section(frames))
+    if "calibration" in only:
+        write_section(out, "calibration", calibration_section())
+    if "arm_mask" in only:
+        write_section(out, "arm_mask", arm_mask_section())
+    log.info("wrote %s", out)

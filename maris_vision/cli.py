@@ -86,7 +86,7 @@ def _eval(args: argparse.Namespace) -> None:
 def _bench(args: argparse.Namespace) -> None:
     from maris_vision import bench
 
-    bench.run(Path(args.out), frames=args.frames)
+    bench.run(Path(args.out), frames=args.frames, only=tuple(args.only or bench.SECTIONS))
 
 
 def seed_type(text: str) -> int:
@@ -147,9 +147,10 @@ def build_parser() -> argparse.ArgumentParser:
     evaluation.add_argument("--compare", nargs=2, metavar=("OUT_A", "OUT_B"), help="print two reports side by side")
     evaluation.set_defaults(func=_eval)
 
-    bench = sub.add_parser("bench", help="measure rendering throughput and write docs/benchmarks.md")
+    bench = sub.add_parser("bench", help="measure the project's figures and write docs/benchmarks.md")
     bench.add_argument("--out", default="docs/benchmarks.md")
     bench.add_argument("--frames", type=int, default=40)
+    bench.add_argument("--only", nargs="+", metavar="SECTION", help="measure only these sections (dataset, rendering, calibration, arm_mask)")
     bench.set_defaults(func=_bench)
     return parser
 
