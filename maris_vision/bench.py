@@ -289,8 +289,7 @@ def arm_mask_section(repeats: int = 300) -> str:
         ms = 1000 * (time.perf_counter() - start) / repeats
         rig, rows = renderer.rig, []
         for side in SIDES:
-            K, D, R, P = (rig.K1, rig.D1, rig.R1, rig.P1) if side == "left" else (rig.K2, rig.D2, rig.R2, rig.P2)
-            mx, my = cv2.initUndistortRectifyMap(K, D, R, P[:, :3], rig.size, cv2.CV_32FC1)
+            mx, my = rig.rectification_maps(side)
             truth = cv2.remap(arm_mask(frame.camera(side).labels).astype(np.uint8), mx, my, cv2.INTER_NEAREST).astype(bool)
             recall = (masks[side] & truth).sum() / truth.sum()
             rows.append(f"| {side} | {recall:.3f} | {masks[side].sum() / truth.sum():.2f} |")

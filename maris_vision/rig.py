@@ -21,6 +21,7 @@ from maris_vision.geometry import intrinsics_from_fovy, invert_T, make_T, matrix
 from maris_vision.paths import UVMS_XML
 from maris_vision.robot import read_custom_numerics
 
+SIDES = ("left", "right")
 _MATRIX_SHAPES = {
     "K1": (3, 3), "D1": (5,), "K2": (3, 3), "D2": (5,), "R": (3, 3), "T": (3,),
     "R1": (3, 3), "R2": (3, 3), "P1": (3, 4), "P2": (3, 4), "Q": (4, 4), "T_vehicle_cam_left": (4, 4),
@@ -90,6 +91,11 @@ class StereoRig:
     def D(self, side: str) -> NDArray[np.float64]:
         """Distortion coefficients (k1 k2 p1 p2 k3) of 'left' or 'right'."""
         return {"left": self.D1, "right": self.D2}[side]
+
+    def rectification_maps(self, side: str, map_type: int = cv2.CV_32FC1) -> tuple[NDArray, NDArray]:
+        """`cv2.remap` maps that undistort and rectify a raw image of 'left' or 'right'."""
+        R, P = {"left": (self.R1, self.P1), "right": (self.R2, self.P2)}[side]
+        return cv2.initUndistortRectifyMap(self.K(side), self.D(side), R, P[:3, :3], self.size, map_type)
 
     def save(self, path: str | Path) -> None:
         """Write the rig as an OpenCV FileStorage YAML file."""

@@ -17,10 +17,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from maris_vision.geometry import invert_T, make_T, matrix_from_quat_wxyz
-from maris_vision.rig import StereoRig
+from maris_vision.rig import SIDES, StereoRig
 from maris_vision.robot import UVMSModel
 
-SIDES = ("left", "right")
 _SEGMENT_TYPES = (mujoco.mjtGeom.mjGEOM_CAPSULE, mujoco.mjtGeom.mjGEOM_CYLINDER)
 _MIN_DEPTH_M = 0.05
 

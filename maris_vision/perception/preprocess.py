@@ -18,20 +18,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-# sRGB <-> linear through 8-bit lookup tables: preprocessing runs on every frame of both cameras.
-_TO_LINEAR = np.array([((v / 255) / 12.92 if v / 255 <= 0.04045 else ((v / 255 + 0.055) / 1.055) ** 2.4) for v in range(256)], np.float32)
-
-
-_ENCODE_BINS = 4096
-_x = np.linspace(0.0, 1.0, _ENCODE_BINS, dtype=np.float64)
-_TO_SRGB_U8 = np.round(255 * np.where(_x <= 0.0031308, 12.92 * _x, 1.055 * _x ** (1 / 2.4) - 0.055)).astype(np.uint8)
-
-
-def _to_srgb_u8(linear: NDArray[np.float32]) -> NDArray[np.uint8]:
-    """Linear RGB to 8-bit sRGB through a 4096-entry table (clipped to [0, 1])."""
-    index = (linear * np.float32(_ENCODE_BINS - 1) + np.float32(0.5)).astype(np.int32)
-    return _TO_SRGB_U8.take(index, mode="clip")
-
+from maris_vision.render.optics import linear_to_srgb_u8, srgb_to_linear
 
 @dataclass(frozen=True)
 class PreprocessConfig:
@@ -67,7 +54,7 @@ class Preprocessor:
         c = self.config
         image = rgb
         if c.backscatter or c.white_balance:
-            linear = cv2.LUT(rgb, _TO_LINEAR)
+            linear = srgb_to_linear(rgb)
             if c.backscatter:
                 veil = estimate_veiling_light(linear, c.haze_percentile)
                 linear = np.maximum(linear - c.backscatter_fraction * veil, 0.0)
@@ -76,7 +63,7 @@ class Preprocessor:
                 linear = linear * (means.mean() / np.maximum(means, 1e-6)).astype(np.float32)
             # Restore the overall level the subtraction took away, so thresholds downstream stay put.
             linear *= np.float32(0.18 / max(float(linear.mean()), 1e-6))
-            image = _to_srgb_u8(linear)
+            image = linear_to_srgb_u8(linear)
         if c.clahe:
             lab = cv2.cvtColor(image, cv2.COLOR_RGB2LAB)
             lab[..., 0] = self._clahe.apply(lab[..., 0])

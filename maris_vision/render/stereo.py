@@ -26,11 +26,10 @@ from maris_vision.render.camera import CameraRenderer, CleanImages
 from maris_vision.render.lens import DistortionMaps
 from maris_vision.render.water import WaterParams
 from maris_vision.render.world import World
-from maris_vision.rig import StereoRig, rig_from_model
+from maris_vision.rig import SIDES, StereoRig, rig_from_model
 from maris_vision.robot import ARM_JOINTS, FINGER_JOINTS, UVMSModel
 
 ROBOT_LABEL_BASE = 1000
-SIDES = ("left", "right")
 LIGHTING_MODES = ("static", "dynamic")
 
 

@@ -25,8 +25,7 @@ def scene():
 
 
 def _rectify(rig, side, image):
-    K, D, R, P = (rig.K1, rig.D1, rig.R1, rig.P1) if side == "left" else (rig.K2, rig.D2, rig.R2, rig.P2)
-    mx, my = cv2.initUndistortRectifyMap(K, D, R, P[:, :3], rig.size, cv2.CV_32FC1)
+    mx, my = rig.rectification_maps(side)
     return cv2.remap(image.astype(np.uint8), mx, my, cv2.INTER_NEAREST).astype(bool)
 
 

@@ -166,10 +166,7 @@ def register(
 
 def rectification_maps(rig: StereoRig) -> dict[str, tuple[NDArray, NDArray]]:
     """Per side, the `cv2.remap` maps that undistort and rectify a raw image (fixed-point, fast)."""
-    return {
-        side: cv2.initUndistortRectifyMap(K, D, R, P[:3, :3], rig.size, cv2.CV_16SC2)
-        for side, K, D, R, P in (("left", rig.K1, rig.D1, rig.R1, rig.P1), ("right", rig.K2, rig.D2, rig.R2, rig.P2))
-    }
+    return {side: rig.rectification_maps(side, cv2.CV_16SC2) for side in ("left", "right")}
 
 
 def make_sgbm(p: IcpParams) -> cv2.StereoSGBM:
