@@ -74,7 +74,8 @@ def _eval(args: argparse.Namespace) -> None:
         return
     if args.dataset is None or args.out is None:
         raise MarisError("maris eval needs DATASET_DIR and --out OUT_DIR (or --compare OUT_A OUT_B)")
-    summary = evaluate.evaluate(args.dataset, args.out, method=args.method, limit=args.limit)
+    switches = {name: False for name in ("arm_mask", "preprocess", "segnet") if getattr(args, f"no_{name}")}
+    summary = evaluate.evaluate(args.dataset, args.out, method=args.method, limit=args.limit, switches=switches, scenes=args.scenes)
     overall = summary["overall"]
     print(
         f"{args.out}: {overall['frames']} frames; grasp-ready {overall.get('grasp_ready_10mm_5deg', float('nan')):.3f}, "
@@ -142,7 +143,11 @@ def build_parser() -> argparse.ArgumentParser:
     evaluation = sub.add_parser("eval", help="run a method over a dataset as it would run live, and report")
     evaluation.add_argument("dataset", nargs="?", type=Path, help="dataset directory")
     evaluation.add_argument("--out", type=Path, help="report directory")
-    evaluation.add_argument("--method", default="icp-baseline", help="registered method name")
+    evaluation.add_argument("--method", default="tracker", help="registered method name (tracker, icp-baseline)")
+    evaluation.add_argument("--no-arm-mask", action="store_true", help="tracker ablation: do not mask the arm")
+    evaluation.add_argument("--no-preprocess", action="store_true", help="tracker ablation: no lighting preprocessing")
+    evaluation.add_argument("--no-segnet", action="store_true", help="tracker ablation: colour histograms, not the network")
+    evaluation.add_argument("--scenes", type=int, nargs="+", help="evaluate only these scene ids")
     evaluation.add_argument("--limit", type=int, help="evaluate at most N frames")
     evaluation.add_argument("--compare", nargs=2, metavar=("OUT_A", "OUT_B"), help="print two reports side by side")
     evaluation.set_defaults(func=_eval)

@@ -105,6 +105,27 @@ def rotation_about_axis(axis: ArrayLike, angle: float) -> NDArray[np.float64]:
     return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * (K @ K)
 
 
+def skew(w: ArrayLike) -> NDArray[np.float64]:
+    """The cross-product matrix [w]x, so that skew(w) @ p == cross(w, p)."""
+    x, y, z = np.asarray(w, dtype=float).reshape(3)
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def se3_exp(xi: ArrayLike) -> NDArray[np.float64]:
+    """The rigid transform exp(xi) of a twist xi = (omega, v) (rotation first), closed form."""
+    xi = np.asarray(xi, dtype=float).reshape(6)
+    omega, v = xi[:3], xi[3:]
+    theta = float(np.linalg.norm(omega))
+    W = skew(omega)
+    if theta < 1e-9:
+        return make_T(np.eye(3) + W, v + 0.5 * W @ v)
+    a, b = np.sin(theta) / theta, (1.0 - np.cos(theta)) / theta**2
+    c = (1.0 - a) / theta**2
+    R = np.eye(3) + a * W + b * (W @ W)
+    V = np.eye(3) + b * W + c * (W @ W)
+    return make_T(R, V @ v)
+
+
 def rotation_angle(R: ArrayLike) -> float:
     """Angle (rad) of a rotation matrix; atan2 of sine and cosine keeps full precision near 0."""
     R = np.asarray(R, dtype=float)

@@ -96,6 +96,22 @@ class UVMSModel:
         """Index in q of a one-DOF joint."""
         return self.model.joints[self.model.getJointId(joint_name)].idx_q
 
+    def joint_state_problem(self, joint_names: tuple[str, ...], joint_angles: NDArray[np.float64], tolerance: float = 0.05) -> str | None:
+        """Why these joint angles cannot be the robot's (unknown joint, non-finite or beyond a limit), or None."""
+        angles = np.asarray(joint_angles, dtype=float).reshape(-1)
+        if len(angles) != len(joint_names):
+            return f"{len(joint_names)} joint names but {len(angles)} joint angles"
+        if not np.all(np.isfinite(angles)):
+            return f"non-finite joint angles for {[n for n, a in zip(joint_names, angles) if not np.isfinite(a)]}"
+        for name, angle in zip(joint_names, angles):
+            if not self.model.existJointName(name):
+                return f"unknown joint {name!r}"
+            i = self.joint_q_index(name)
+            lo, hi = self.model.lowerPositionLimit[i], self.model.upperPositionLimit[i]
+            if not lo - tolerance <= angle <= hi + tolerance:
+                return f"joint {name} at {angle:.3f} rad is outside its limits [{lo:.3f}, {hi:.3f}]"
+        return None
+
     def velocity_limits(self, joint_names: tuple[str, ...] = ARM_JOINTS + FINGER_JOINTS) -> NDArray[np.float64]:
         """Joint velocity limits (rad/s) read from the model's custom numerics."""
         finger = float(self.numerics["velocity_limit/finger"][0])

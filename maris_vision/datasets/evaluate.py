@@ -20,7 +20,7 @@ from tqdm import tqdm
 
 from maris_vision.datasets.bop import BopStereoDataset
 from maris_vision.datasets.check import DISTANCE_EDGES_M, OCCLUSION_EDGES, splits
-from maris_vision.datasets.methods import METHODS, make_method
+from maris_vision.datasets.methods import DEFAULT_METHOD, METHODS, make_method
 from maris_vision.datasets.methods.base import Estimate, LiveFrame
 from maris_vision.datasets.metrics import (
     FrameErrors,
@@ -79,18 +79,21 @@ def _points(vertices: np.ndarray) -> np.ndarray:
     return np.asarray(vertices[::step], dtype=float)
 
 
-def run_method(dataset_dir: Path, method_name: str, limit: int | None = None) -> tuple[list[FrameRecord], dict]:
-    """Run a method over every finished scene; returns the frame records and the dataset's context."""
+def run_method(
+    dataset_dir: Path, method_name: str, limit: int | None = None, switches: dict[str, bool] | None = None,
+    scenes: list[int] | None = None,
+) -> tuple[list[FrameRecord], dict]:  # fmt: skip
+    """Run a method over every finished scene (or `scenes`); returns the frame records and the dataset's context."""
     split = _one_split(dataset_dir)
     dataset = BopStereoDataset(dataset_dir, split)
     rig = dataset.rig()
     models = {obj_id: dataset.model(obj_id) for obj_id in dataset.models_info()}
     symmetries = {obj_id: Symmetry.of(model) for obj_id, model in models.items()}
     records: list[FrameRecord] = []
-    total = sum(1 for _ in dataset.scenes())
-    for scene_id in tqdm(dataset.scenes(), total=total, desc=f"eval {method_name}", unit="scene"):
+    chosen = [s for s in dataset.scenes() if scenes is None or s in scenes]
+    method = make_method(method_name, switches)  # one instance: what it prepares per object is reused
+    for scene_id in tqdm(chosen, desc=f"eval {method_name}", unit="scene"):
         conditions = dataset.conditions(scene_id)
-        method = make_method(method_name)
         for n, sample in enumerate(dataset.frames(scene_id)):
             if limit is not None and len(records) >= limit:
                 return records, {"split": split, "rig": rig, "models": models}
@@ -200,15 +203,19 @@ def write_results_csv(path: Path, records: list[FrameRecord]) -> None:
             ])  # fmt: skip
 
 
-def evaluate(dataset_dir: str | Path, out_dir: str | Path, method: str = "icp-baseline", limit: int | None = None) -> dict:
+def evaluate(
+    dataset_dir: str | Path, out_dir: str | Path, method: str = DEFAULT_METHOD, limit: int | None = None,
+    switches: dict[str, bool] | None = None, scenes: list[int] | None = None,
+) -> dict:  # fmt: skip
     """`maris eval`: run, score, and write results.csv, report.json, report.md and its plots."""
     if method not in METHODS:
         raise MarisError(f"unknown method {method!r}; known: {sorted(METHODS)}")
     dataset_dir, out_dir = Path(dataset_dir), Path(out_dir)
-    records, context = run_method(dataset_dir, method, limit)
+    records, context = run_method(dataset_dir, method, limit, switches, scenes)
+    label = " ".join([method] + [f"--no-{k.replace('_', '-')}" for k, on in (switches or {}).items() if not on])
     out_dir.mkdir(parents=True, exist_ok=True)
     write_results_csv(out_dir / "results.csv", records)
-    summary = {"method": method, "dataset": str(dataset_dir), "split": context["split"], **report(records)}
+    summary = {"method": label, "dataset": str(dataset_dir), "split": context["split"], **report(records)}
     (out_dir / "report.json").write_text(json.dumps(summary, indent=2, default=_json_default))
     (out_dir / "frames.json").write_text(json.dumps([asdict(r) for r in records], default=_json_default))
     from maris_vision.datasets import report_plots  # matplotlib only when a report is written

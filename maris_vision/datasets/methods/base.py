@@ -15,18 +15,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from maris_vision.objects import ObjectModel
+from maris_vision.perception.frame import LiveFrame
 from maris_vision.rig import StereoRig
-
-
-@dataclass(frozen=True)
-class LiveFrame:
-    """One frame as the live system receives it."""
-
-    rgb: dict[str, NDArray[np.uint8]]  # raw (distorted) images, 'left' and 'right'
-    stamp_ns: int
-    joint_names: tuple[str, ...]
-    joint_angles: NDArray[np.float64]
-    T_world_vehicle_nav: NDArray[np.float64]  # navigation's estimate, not the truth
 
 
 @dataclass(frozen=True)

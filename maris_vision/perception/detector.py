@@ -1,0 +1,126 @@
+"""Detection from nothing: find the object in both images and a pose the refinement locks onto.
+
+The network's object probability over each whole rectified image gives the object's largest blob
+(arm pixels removed). The blobs' column offset between the two rectified images is their
+disparity, hence the depth; the left blob's centroid ray at that depth places the object's centre.
+The left blob's principal direction fixes the image direction of the model's longest axis, which
+leaves its sign, its tilt towards the camera and the roll about it: each combination is one
+hypothesis, refined briefly from coarse to fine, and the one whose silhouette best matches the
+evidence in both images wins (its IoU is the detection score).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from maris_vision.geometry import make_T, rotation_about_axis
+from maris_vision.perception.body import Body
+from maris_vision.perception.evidence import Evidence
+from maris_vision.perception.modalities.region import EvidenceImage
+from maris_vision.perception.optimizer import Optimizer, Refinement
+from maris_vision.perception.quality import silhouette_iou
+
+
+@dataclass(frozen=True)
+class DetectorParams:
+    """Blob and hypothesis settings."""
+
+    min_area_px: int = 120
+    tilts_deg: tuple[float, ...] = (-40.0, 0.0, 40.0)
+    rolls: int = 4  # rolls about the long axis tried for a body that is not symmetric about it
+    coarse_steps_px: tuple[float, ...] = (8.0, 4.0, 2.0, 2.0)
+    depth_range_m: tuple[float, float] = (0.25, 5.0)
+
+
+@dataclass(frozen=True)
+class Blob:
+    """A connected region of likely object pixels: its area, centroid and principal direction."""
+
+    area: int
+    centroid: NDArray[np.float64]
+    direction: NDArray[np.float64]
+
+
+class Detector:
+    """Initial poses of `body` from the whole-image evidence of both rectified cameras."""
+
+    def __init__(self, body: Body, optimizer: Optimizer, evidence: Evidence, params: DetectorParams = DetectorParams()):
+        self.body, self.optimizer, self.evidence, self.params = body, optimizer, evidence, params
+        vertices = body.vertices - body.centre
+        _, _, axes = np.linalg.svd(vertices - vertices.mean(axis=0), full_matrices=False)
+        self._long_axis, self._second_axis = axes[0], axes[1]
+        self._symmetric_about_long = any(abs(a @ self._long_axis) > 0.95 for a in body.symmetry_axes)
+
+    def detect(self, rectified: dict[str, NDArray[np.uint8]], masks: dict[str, NDArray[np.bool_]] | None) -> tuple[Refinement, float] | None:
+        """The best refined hypothesis and its silhouette IoU, or None when no object is seen in both images."""
+        w, h = self.optimizer.size
+        full = (0, 0, w, h)
+        evidence = {
+            side: EvidenceImage.of(self.evidence.probability(side, image, None), full, None if masks is None else masks[side])
+            for side, image in rectified.items()
+        }
+        blobs = {side: largest_blob(ev.probability > 0.5, self.params.min_area_px) for side, ev in evidence.items()}
+        if blobs["left"] is None or blobs["right"] is None:
+            return None
+        P = self.optimizer.projections["left"]
+        f, cx, cy = P[0, 0], P[0, 2], P[1, 2]
+        baseline = -self.optimizer.projections["right"][0, 3] / f
+        disparity = blobs["left"].centroid[0] - blobs["right"].centroid[0]
+        lo, hi = self.params.depth_range_m
+        depth = float(np.clip(f * baseline / max(disparity, 1e-3), lo, hi))
+        u, v = blobs["left"].centroid
+        ray = np.array([(u - cx) / f, (v - cy) / f, 1.0])
+        centre = ray * depth
+        best: tuple[Refinement, float] | None = None
+        for R in self._orientations(ray / np.linalg.norm(ray), blobs["left"].direction):
+            T = make_T(R, centre - R @ self.body.centre)
+            refined = self.optimizer.refine(T, evidence, self.params.coarse_steps_px)
+            score = min(silhouette_iou(refined.contours[side].silhouette, evidence[side]) for side in evidence)
+            if best is None or score > best[1]:
+                best = (refined, score)
+        assert best is not None
+        final = self.optimizer.refine(best[0].T_rect_obj, evidence)
+        return final, min(silhouette_iou(final.contours[side].silhouette, evidence[side]) for side in evidence)
+
+    def _orientations(self, ray: NDArray[np.float64], image_direction: NDArray[np.float64]) -> list[NDArray[np.float64]]:
+        """Rotations that lay the model's long axis along the blob's image direction, per sign, tilt and roll."""
+        lifted = np.array([image_direction[0], image_direction[1], 0.0])
+        axis_cam = lifted - (lifted @ ray) * ray
+        axis_cam /= np.linalg.norm(axis_cam)
+        side_cam = np.cross(ray, axis_cam)
+        rolls = [0.0] if self._symmetric_about_long else list(np.arange(self.params.rolls) * 2 * np.pi / self.params.rolls)
+        rotations = []
+        for sign in (1.0, -1.0):
+            for tilt in np.deg2rad(self.params.tilts_deg):
+                long_cam = rotation_about_axis(side_cam, tilt) @ (sign * axis_cam)
+                for roll in rolls:
+                    rotations.append(rotation_about_axis(long_cam, roll) @ _align(self._long_axis, self._second_axis, long_cam, -ray))
+        return rotations
+
+
+def _align(a_obj: NDArray, b_obj: NDArray, a_cam: NDArray, b_hint: NDArray) -> NDArray[np.float64]:
+    """The rotation taking a_obj to a_cam and b_obj as close to b_hint as a_cam allows."""
+    b_cam = b_hint - (b_hint @ a_cam) * a_cam
+    b_cam /= np.linalg.norm(b_cam)
+    obj = np.stack([a_obj, b_obj, np.cross(a_obj, b_obj)], axis=1)
+    cam = np.stack([a_cam, b_cam, np.cross(a_cam, b_cam)], axis=1)
+    return cam @ obj.T
+
+
+def largest_blob(mask: NDArray[np.bool_], min_area_px: int) -> Blob | None:
+    """The largest connected component of `mask` with its centroid and principal direction, if big enough."""
+    count, labels, stats, centroids = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    if count < 2:
+        return None
+    k = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    area = int(stats[k, cv2.CC_STAT_AREA])
+    if area < min_area_px:
+        return None
+    ys, xs = np.nonzero(labels == k)
+    pts = np.stack([xs, ys], axis=1).astype(float)
+    _, _, axes = np.linalg.svd(pts - pts.mean(axis=0), full_matrices=False)
+    return Blob(area, np.asarray(centroids[k], float), axes[0])

@@ -1,0 +1,94 @@
+"""Per-pixel object evidence for the region modality: the segmentation network, or colour histograms.
+
+`SegnetEvidence` asks the learned network (it needs no history). `HistogramEvidence` is the
+classical RBGT alternative and the tracker's `--no-segnet` ablation: foreground and background
+colour histograms learned from the pixels inside and around the silhouette of the previous
+estimate, so it only works once a pose is known.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from pathlib import Path
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+Roi = tuple[int, int, int, int]  # x0, y0, x1, y1 (exclusive)
+
+
+class Evidence(ABC):
+    """Object probability of a rectified image's region of interest."""
+
+    needs_pose: bool = False  # True: only usable once `update` has seen an estimate
+
+    @abstractmethod
+    def probability(self, side: str, rgb: NDArray[np.uint8], roi: Roi | None = None) -> NDArray[np.float32]:
+        """Object probability in [0, 1] of camera `side`'s image over `roi` (whole image if None), full resolution."""
+
+    def update(self, side: str, rgb: NDArray[np.uint8], silhouette: NDArray[np.uint8], excluded: NDArray[np.bool_] | None) -> None:
+        """Learn from the silhouette of an accepted estimate (pixels in `excluded` are ignored)."""
+
+    def reset(self) -> None:
+        """Forget what `update` learned."""
+
+
+class SegnetEvidence(Evidence):
+    """The compact segmentation network's object channel."""
+
+    def __init__(self, weights: str | Path | None = None):
+        from maris_vision.perception.segnet import ObjectSegmenter  # torch loads only when the network is used
+
+        self.segmenter = ObjectSegmenter(weights)
+
+    def probability(self, side: str, rgb: NDArray[np.uint8], roi: Roi | None = None) -> NDArray[np.float32]:
+        """The network's object probability (the same network for both cameras)."""
+        return self.segmenter.probability(rgb, roi)
+
+
+class HistogramEvidence(Evidence):
+    """Colour-histogram posteriors p_f / (p_f + p_b), per camera, blended over frames (RBGT)."""
+
+    needs_pose = True
+
+    def __init__(self, bins: int = 16, band_px: int = 25, learning_rate: float = 0.3):
+        self.bins, self.band_px, self.rate = bins, band_px, learning_rate
+        self._shift = int(np.log2(256 // bins))
+        self._posterior: dict[str, NDArray[np.float32]] = {}
+
+    def probability(self, side: str, rgb: NDArray[np.uint8], roi: Roi | None = None) -> NDArray[np.float32]:
+        """Posterior of that camera's histograms; 0.5 everywhere before any update."""
+        x0, y0, x1, y1 = roi or (0, 0, rgb.shape[1], rgb.shape[0])
+        posterior = self._posterior.get(side)
+        if posterior is None:
+            return np.full((y1 - y0, x1 - x0), 0.5, np.float32)
+        return posterior[self._bin_index(rgb[y0:y1, x0:x1])]
+
+    def update(self, side: str, rgb: NDArray[np.uint8], silhouette: NDArray[np.uint8], excluded: NDArray[np.bool_] | None) -> None:
+        """Foreground from inside the silhouette, background from a band around it."""
+        kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * self.band_px + 1,) * 2)
+        band = cv2.dilate(silhouette, kernel).astype(bool) & ~silhouette.astype(bool)
+        inside = silhouette.astype(bool)
+        if excluded is not None:
+            band &= ~excluded
+            inside &= ~excluded
+        if inside.sum() < 50 or band.sum() < 50:
+            return
+        index = self._bin_index(rgb)
+        n = self.bins**3
+        fg = np.bincount(index[inside], minlength=n).astype(np.float32) + 1.0
+        bg = np.bincount(index[band], minlength=n).astype(np.float32) + 1.0
+        fg /= fg.sum()
+        bg /= bg.sum()
+        posterior = fg / (fg + bg)
+        old = self._posterior.get(side)
+        self._posterior[side] = posterior if old is None else (1 - self.rate) * old + self.rate * posterior
+
+    def reset(self) -> None:
+        """Forget both cameras' histograms."""
+        self._posterior.clear()
+
+    def _bin_index(self, rgb: NDArray[np.uint8]) -> NDArray[np.int64]:
+        q = (rgb >> self._shift).astype(np.int64)
+        return (q[..., 0] * self.bins + q[..., 1]) * self.bins + q[..., 2]

@@ -1,0 +1,119 @@
+"""Region modality: where along each contour normal the object's probability steps from inside to outside.
+
+As in RBGT/SRT3D (Stoiber et al.), a correspondence line runs through each projected contour point
+along its outward normal. The pixel-wise object probability p (from the segmentation network or
+colour histograms) is sampled along it, and a smoothed step (tanh, slope `slope_px`) is slid over
+the samples: the posterior over the step's offset d, from prod_j [h(s_j - d) p_j + (1 - h)(1 - p_j)],
+gives the contour's displacement (its mean) and an uncertainty (its variance) that weights the
+line. Masked pixels (the arm) carry p = 0.5 and so no evidence; lines mostly masked are dropped.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from maris_vision.perception.body import Contour, projection
+from maris_vision.perception.modalities.base import NormalEquations, twist_rows
+
+UNINFORMATIVE = 0.5
+
+
+@dataclass(frozen=True)
+class RegionParams:
+    """Line sampling and the step model (pixels)."""
+
+    samples: int = 21  # per correspondence line (odd)
+    offset_margin: int = 3  # samples at each end the step's offset may not enter
+    slope_px: float = 0.7
+    probability_clip: float = 0.02  # no pixel is ever certain: bounds one pixel's vote
+    variance_floor_px2: float = 0.25
+    max_masked_fraction: float = 0.4
+
+
+@dataclass(frozen=True)
+class EvidenceImage:
+    """Object probability of one rectified image's region of interest; masked pixels set to 0.5."""
+
+    probability: NDArray[np.float32]  # (h, w) of the ROI
+    x0: int
+    y0: int
+    masked: NDArray[np.float32]  # (h, w): 1 where the arm mask excludes the pixel
+
+    @classmethod
+    def of(cls, probability: NDArray[np.float32], roi: tuple[int, int, int, int], arm: NDArray[np.bool_] | None):
+        """Evidence from a ROI's probability and the full image's arm mask (None: nothing masked)."""
+        x0, y0, x1, y1 = roi
+        masked = np.zeros(probability.shape, np.float32) if arm is None else arm[y0:y1, x0:x1].astype(np.float32)
+        p = np.where(masked > 0, UNINFORMATIVE, probability).astype(np.float32)
+        return cls(p, x0, y0, masked)
+
+
+@dataclass(frozen=True)
+class LineFit:
+    """Per contour point: the estimated displacement of the edge along the normal and its variance (px)."""
+
+    index: NDArray[np.int64]  # contour points with a usable line
+    displacement: NDArray[np.float64]
+    variance: NDArray[np.float64]
+    contrast: NDArray[np.float64]  # mean p inside minus mean p outside, at the fitted edge
+
+
+class RegionModality:
+    """Correspondence lines on one camera's evidence, and their normal equations."""
+
+    def __init__(self, params: RegionParams = RegionParams()):
+        self.params = params
+        n = params.samples
+        self._steps = np.arange(n) - (n - 1) / 2.0
+        self._offsets = np.arange(params.offset_margin, n - params.offset_margin)
+
+    def fit_lines(self, uv: NDArray[np.float64], normals: NDArray[np.float64], evidence: EvidenceImage, step_px: float) -> LineFit:
+        """Fit the step on the lines through `uv` along `normals`, samples `step_px` apart."""
+        p = self.params
+        coords = uv[:, None, :] + (self._steps[None, :, None] * step_px) * normals[:, None, :]
+        mapx = (coords[..., 0] - evidence.x0).astype(np.float32)
+        mapy = (coords[..., 1] - evidence.y0).astype(np.float32)
+        prob = cv2.remap(evidence.probability, mapx, mapy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=UNINFORMATIVE)
+        masked = cv2.remap(evidence.masked, mapx, mapy, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=1.0)
+        usable = masked.mean(axis=1) <= p.max_masked_fraction
+        prob = np.clip(prob[usable].astype(np.float64), p.probability_clip, 1.0 - p.probability_clip)
+        slope = max(p.slope_px / step_px, 0.5)  # in samples: a coarse line cannot place the edge finer than a sample
+        h = 0.5 - 0.5 * np.tanh((self._steps[:, None] - self._steps[self._offsets][None, :]) / (2.0 * slope))
+        log_like = np.log((1.0 - prob)[:, :, None] + (2.0 * prob - 1.0)[:, :, None] * h[None]).sum(axis=1)
+        log_like -= log_like.max(axis=1, keepdims=True)
+        posterior = np.exp(log_like)
+        posterior /= posterior.sum(axis=1, keepdims=True)
+        d = self._steps[self._offsets] * step_px
+        mean = posterior @ d
+        variance = posterior @ d**2 - mean**2 + p.variance_floor_px2
+        return LineFit(np.flatnonzero(usable), mean, variance, _contrast(prob, posterior, self._offsets))
+
+    def equations(
+        self, T_rect_obj: NDArray[np.float64], P: NDArray[np.float64], contour: Contour, evidence: EvidenceImage, step_px: float
+    ) -> tuple[NormalEquations, LineFit]:
+        """Normal equations that move each contour point, projected at T_rect_obj, onto its line's edge."""
+        R, t = T_rect_obj[:3, :3], T_rect_obj[:3, 3]
+        X = contour.points_obj @ R.T + t
+        uv = projection(P, X)
+        lines = self.fit_lines(uv, contour.normals_uv, evidence, step_px)
+        if len(lines.index) == 0:
+            return NormalEquations.zero(), lines
+        i = lines.index
+        n, Z, ez = contour.normals_uv[i], X[i, 2:3], np.array([0.0, 0.0, 1.0])
+        # d(n . uv)/dX for the rectified pinhole u = (P0 . X + P03) / Z, v = (P1 . X) / Z.
+        grad = (n[:, :1] * (P[0, :3] - uv[i, :1] * ez) + n[:, 1:] * (P[1, :3] - uv[i, 1:] * ez)) / Z
+        J = twist_rows(contour.points_obj[i], grad @ R)
+        return NormalEquations.from_rows(J, lines.displacement, 1.0 / lines.variance), lines
+
+
+def _contrast(prob: NDArray[np.float64], posterior: NDArray[np.float64], offsets: NDArray[np.int64]) -> NDArray[np.float64]:
+    """Per line, mean probability of the 3 samples inside the most likely edge minus the 3 outside it."""
+    best = offsets[np.argmax(posterior, axis=1)]
+    rows = np.arange(len(prob))[:, None]
+    inside = prob[rows, best[:, None] + np.array([-3, -2, -1])].mean(axis=1)
+    outside = prob[rows, best[:, None] + np.array([0, 1, 2])].mean(axis=1)
+    return inside - outside

@@ -1,0 +1,85 @@
+"""Gauss-Newton on se(3) over both cameras' region evidence, with Tikhonov damping and symmetry handling.
+
+Each iteration projects the body's contour at the current pose into both rectified images, fits
+the correspondence lines (coarse sample spacing first, for capture range, then pixel spacing for
+precision), sums the normal equations and updates T <- T exp(xi) in the object frame. A body-frame
+update keeps a continuous symmetry (the pipe's spin about its axis) on one fixed component of xi,
+which is damped hard: that rotation is unobservable, so it must not move.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from maris_vision.geometry import se3_exp
+from maris_vision.perception.body import Body, Contour
+from maris_vision.perception.modalities.base import NormalEquations
+from maris_vision.perception.modalities.region import EvidenceImage, LineFit, RegionModality
+
+
+@dataclass(frozen=True)
+class OptimizerParams:
+    """Iteration schedule and damping (H is in px^-2 per rad^2 or per m^2)."""
+
+    steps_px: tuple[float, ...] = (4.0, 2.0, 1.0, 1.0, 1.0)  # line sample spacing, one per iteration
+    contour_at: tuple[int, ...] = (0, 2)  # iterations that recompute the contour (a few ms each)
+    contour_points: int = 200  # per camera
+    rotation_damping: float = 1e3
+    translation_damping: float = 1e4
+    symmetry_damping: float = 1e8
+    max_rotation_step: float = 0.3  # rad per iteration
+    max_translation_step: float = 0.1  # m per iteration
+
+
+@dataclass
+class Refinement:
+    """The refined pose, its data-only normal equations and the last iteration's evidence fit."""
+
+    T_rect_obj: NDArray[np.float64]
+    equations: NormalEquations
+    contours: dict[str, Contour]
+    lines: dict[str, LineFit]
+
+
+class Optimizer:
+    """Refines a pose of `body` seen by rectified cameras `projections` (side -> 3x4 P)."""
+
+    def __init__(self, body: Body, projections: dict[str, NDArray[np.float64]], size: tuple[int, int],
+                 region: RegionModality | None = None, params: OptimizerParams = OptimizerParams()):  # fmt: skip
+        self.body, self.projections, self.size = body, projections, size
+        self.region = region or RegionModality()
+        self.params = params
+        damping = np.diag([params.rotation_damping] * 3 + [params.translation_damping] * 3)
+        for axis in body.symmetry_axes:
+            damping[:3, :3] += params.symmetry_damping * np.outer(axis, axis)
+        self.damping = damping
+
+    def refine(self, T_rect_obj: NDArray[np.float64], evidence: dict[str, EvidenceImage],
+               steps_px: tuple[float, ...] | None = None) -> Refinement:  # fmt: skip
+        """Run the iteration schedule (or `steps_px`) from T_rect_obj."""
+        p = self.params
+        T = np.array(T_rect_obj, dtype=float)
+        contours: dict[str, Contour] = {}
+        lines: dict[str, LineFit] = {}
+        total = NormalEquations.zero()
+        for i, step in enumerate(steps_px or p.steps_px):
+            if i in p.contour_at or not contours:
+                contours = {side: self.body.contour(T, P, self.size, max_points=p.contour_points) for side, P in self.projections.items()}
+            total = NormalEquations.zero()
+            for side, P in self.projections.items():
+                eq, lines[side] = self.region.equations(T, P, contours[side], evidence[side], step)
+                total = total + eq
+            if total.count < 6:
+                break
+            xi = np.linalg.solve(total.H + self.damping, total.g)
+            T = T @ se3_exp(_clamp(xi, p.max_rotation_step, p.max_translation_step))
+        return Refinement(T, total, contours, lines)
+
+
+def _clamp(xi: NDArray[np.float64], max_rotation: float, max_translation: float) -> NDArray[np.float64]:
+    """The twist scaled down so neither its rotation nor its translation exceeds its bound."""
+    scale = min(1.0, max_rotation / max(np.linalg.norm(xi[:3]), 1e-12), max_translation / max(np.linalg.norm(xi[3:]), 1e-12))
+    return xi * scale

@@ -1,0 +1,50 @@
+"""How well an estimate explains the evidence, and the confidence and covariance the tracker reports.
+
+The quality of a pose is the IoU, in each camera, between the model's silhouette at that pose and
+the pixels the evidence calls object (probability > 0.5), both without the arm-masked pixels;
+the weaker camera counts. A wrong pose (another blob, a flipped or tilted object) cannot reach a
+high IoU in both images at once, which is what makes the confidence mean something.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from maris_vision.perception.modalities.region import EvidenceImage
+
+# Variances reported for directions the data do not constrain at all (a symmetric object's spin):
+# a rotation uniform over a full turn, and a metre of translation.
+UNCONSTRAINED_ROTATION_VAR = np.pi**2 / 3.0
+UNCONSTRAINED_TRANSLATION_VAR = 1.0
+
+
+def silhouette_iou(silhouette: NDArray[np.uint8], evidence: EvidenceImage) -> float:
+    """IoU of the silhouette and the evidence's object pixels over the evidence's ROI, masked pixels excluded."""
+    h, w = evidence.probability.shape
+    sil = silhouette[evidence.y0 : evidence.y0 + h, evidence.x0 : evidence.x0 + w].astype(bool)
+    seen = evidence.masked == 0
+    obj = (evidence.probability > 0.5) & seen
+    sil &= seen
+    union = np.count_nonzero(sil | obj)
+    return float(np.count_nonzero(sil & obj) / union) if union else 0.0
+
+
+def confidence_from_iou(iou: float, low: float = 0.6, high: float = 0.85) -> float:
+    """Confidence in [0, 1]: 0 below IoU `low`, 1 above `high`, linear between."""
+    return float(np.clip((iou - low) / (high - low), 0.0, 1.0))
+
+
+def covariance_cam(H: NDArray[np.float64], R_cam_obj: NDArray[np.float64], inflation: float) -> NDArray[np.float64]:
+    """6x6 covariance of (x, y, z, rx, ry, rz) in the camera frame from the body-twist information H.
+
+    Position is the object origin's, rotation a small rotation vector about it in camera axes; a
+    direction without information gets the unconstrained variances instead of a near-infinite one.
+    """
+    prior = np.diag([1.0 / UNCONSTRAINED_ROTATION_VAR] * 3 + [1.0 / UNCONSTRAINED_TRANSLATION_VAR] * 3)
+    cov_twist = np.linalg.inv(H / inflation + prior)  # (omega, v) in the object frame
+    J = np.zeros((6, 6))
+    J[:3, 3:] = R_cam_obj  # translation of the origin: R v
+    J[3:, :3] = R_cam_obj  # rotation in camera axes: R omega
+    cov = J @ cov_twist @ J.T
+    return 0.5 * (cov + cov.T)

@@ -1,0 +1,76 @@
+"""Stereo depth on the object's region of interest only, with the disparity range the prediction allows.
+
+Semi-global matching (OpenCV SGBM) runs on the left ROI against the right image strip that can
+hold its matches: the predicted depth range [z_near, z_far] bounds the disparity to
+[f B / z_far, f B / z_near], so the search is a few dozen pixels wide instead of the full range and
+the crop is a fraction of the frame. The result is a disparity map of the left ROI (px, NaN where
+invalid) in rectified coordinates.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+
+@dataclass(frozen=True)
+class StereoParams:
+    """Matcher settings; disparity ranges are rounded up to multiples of 16 as SGBM requires."""
+
+    block_size: int = 5
+    uniqueness_ratio: int = 5
+    speckle_window: int = 50
+    speckle_range: int = 2
+    min_range_px: int = 16
+
+
+@dataclass(frozen=True)
+class DisparityImage:
+    """Disparities (px) of a left ROI; NaN where the matcher found none."""
+
+    disparity: NDArray[np.float32]
+    x0: int
+    y0: int
+
+    def at(self, uv: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Disparity at the nearest pixel of each (u, v), NaN outside the ROI or where invalid."""
+        h, w = self.disparity.shape
+        x = np.round(uv[:, 0]).astype(int) - self.x0
+        y = np.round(uv[:, 1]).astype(int) - self.y0
+        inside = (x >= 0) & (x < w) & (y >= 0) & (y < h)
+        out = np.full(len(uv), np.nan)
+        out[inside] = self.disparity[y[inside], x[inside]]
+        return out
+
+
+class RoiStereo:
+    """Disparity of a rectified pair's left ROI for a bounded disparity interval."""
+
+    def __init__(self, params: StereoParams = StereoParams()):
+        self.params = params
+
+    def compute(
+        self, left: NDArray[np.uint8], right: NDArray[np.uint8], roi: tuple[int, int, int, int], disparity_range: tuple[float, float]
+    ) -> DisparityImage:
+        """Match the left ROI (grey rectified images) for disparities in `disparity_range` (px)."""
+        p = self.params
+        x0, y0, x1, y1 = roi
+        d_min = max(0, int(np.floor(disparity_range[0])) - 2)
+        span = max(p.min_range_px, int(np.ceil(disparity_range[1])) + 2 - d_min)
+        span = 16 * int(np.ceil(span / 16))
+        # The right strip starts d_min + span left of the ROI so every match is inside it; the left
+        # crop is padded the same way, since SGBM leaves the first numDisparities columns empty.
+        pad = d_min + span
+        xs = max(0, x0 - pad)
+        sgbm = cv2.StereoSGBM.create(
+            minDisparity=d_min, numDisparities=span, blockSize=p.block_size,
+            P1=8 * p.block_size**2, P2=32 * p.block_size**2, disp12MaxDiff=1,
+            uniquenessRatio=p.uniqueness_ratio, speckleWindowSize=p.speckle_window, speckleRange=p.speckle_range,
+        )  # fmt: skip
+        disp16 = sgbm.compute(left[y0:y1, xs:x1], right[y0:y1, xs:x1])[:, x0 - xs :]
+        disparity = disp16.astype(np.float32) / 16.0
+        disparity[disp16 < 16 * d_min] = np.nan  # SGBM marks invalid pixels with minDisparity - 1
+        return DisparityImage(disparity, x0, y0)

@@ -1,0 +1,222 @@
+"""The model-based stereo pose tracker: rectify, mask the arm, gather evidence, refine, judge.
+
+`Tracker.process(frame)` runs one stereo frame through the components (each configurable and
+testable alone): rectification maps from the rig, the arm and hand mask from kinematics, the
+object evidence (segmentation network, or colour histograms for the ablation), the detector when
+there is no pose, the Gauss-Newton optimizer over both cameras, and the quality check that sets
+the state (`searching` until a first lock, `tracking`, `lost` after repeated rejections) and a
+confidence. Bad input never raises out of `process`: it yields a `lost` estimate with a reason and
+leaves the tracker's state as it was.
+
+Frames: internally the pose is T_rect_obj, in the rectified left frame (`R1 @` the left optical
+frame); the estimate is reported as T_cam_left_obj in the optical frame.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from maris_vision.geometry import invert_T, make_T
+from maris_vision.objects import ObjectModel
+from maris_vision.perception.arm_mask import ArmMasker
+from maris_vision.perception.body import Body, projection
+from maris_vision.perception.detector import Detector
+from maris_vision.perception.evidence import Evidence, HistogramEvidence, SegnetEvidence
+from maris_vision.perception.frame import LiveFrame
+from maris_vision.perception.modalities.region import EvidenceImage
+from maris_vision.perception.optimizer import Optimizer, OptimizerParams, Refinement
+from maris_vision.perception.preprocess import Preprocessor
+from maris_vision.perception.quality import confidence_from_iou, covariance_cam, silhouette_iou
+from maris_vision.rig import SIDES, StereoRig
+from maris_vision.robot import UVMSModel
+
+log = logging.getLogger(__name__)
+
+STATES = ("searching", "tracking", "lost")
+
+
+@dataclass(frozen=True)
+class TrackerConfig:
+    """Switches for the ablation and the tracker's thresholds."""
+
+    arm_mask: bool = True
+    segnet: bool = True  # False: colour histograms track (the network still initialises)
+    preprocess: bool = False  # lighting-robust preprocessing of the ROI before histogram evidence
+    roi_growth: float = 0.25  # ROI = predicted silhouette box grown by this share of its size...
+    roi_pad_px: int = 12  # ...plus this many pixels
+    accept_iou: float = 0.6  # below this in either camera the frame's estimate is rejected
+    lost_after: int = 3  # consecutive rejected frames before the state is `lost`
+    covariance_inflation: float = 4.0  # lines are not independent: their information is shared
+    optimizer: OptimizerParams = field(default_factory=OptimizerParams)
+
+
+@dataclass(frozen=True)
+class PoseEstimate:
+    """The tracker's answer for one frame."""
+
+    T_cam_left_obj: NDArray[np.float64] | None  # None until the object was found once
+    covariance: NDArray[np.float64]  # 6x6, (x, y, z, rx, ry, rz) in cam_left, object origin
+    state: str
+    confidence: float
+    timings_ms: dict[str, float]
+    reason: str = ""  # why the estimate is not trusted, if it is not
+
+
+class Tracker:
+    """Tracks one object, given as a model (mesh), in a calibrated stereo rig on the UVMS."""
+
+    def __init__(self, rig: StereoRig, model: ObjectModel, robot: UVMSModel | None = None,
+                 config: TrackerConfig = TrackerConfig(), weights: str | None = None):  # fmt: skip
+        """Prepare every component once: body, rectification maps, arm masker, evidence, optimizer, detector."""
+        self.rig, self.config = rig, config
+        self.robot = robot or UVMSModel()
+        self.body = Body(model)
+        self.size = rig.size
+        self._maps = {side: rig.rectification_maps(side, cv2.CV_16SC2) for side in SIDES}
+        self._T_rect_cam = make_T(rig.R1, np.zeros(3))
+        self.masker = ArmMasker(rig, self.robot) if config.arm_mask else None
+        segnet = SegnetEvidence(weights)
+        self.evidence: Evidence = segnet if config.segnet else HistogramEvidence()
+        self.preprocessor = Preprocessor() if config.preprocess else None
+        self.optimizer = Optimizer(self.body, {"left": rig.P1, "right": rig.P2}, self.size, params=config.optimizer)
+        self.detector = Detector(self.body, self.optimizer, segnet)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the object's pose: the next frame starts a search."""
+        self.state = "searching"
+        self._T_rect_obj: NDArray[np.float64] | None = None
+        self._T_world_cam_prev: NDArray[np.float64] | None = None
+        self._last_stamp_ns: int | None = None
+        self._rejections = 0
+        self._covariance = np.diag([1.0] * 3 + [np.pi**2 / 3] * 3)
+        self.evidence.reset()
+
+    def process(self, frame: LiveFrame) -> PoseEstimate:
+        """One stereo frame in, one pose estimate out (never raises for bad data)."""
+        timings: dict[str, float] = {}
+        clock = _Clock(timings)
+        problem = self._input_problem(frame)
+        if problem is not None:
+            log.warning("frame rejected: %s", problem)
+            return self._estimate("lost", 0.0, timings, problem)
+        self._last_stamp_ns = int(frame.stamp_ns)
+        rectified = {side: cv2.remap(np.ascontiguousarray(frame.rgb[side]), *self._maps[side], cv2.INTER_LINEAR) for side in SIDES}
+        clock.lap("rectify")
+        masks = self.masker.masks(frame.joint_names, frame.joint_angles) if self.masker else None
+        clock.lap("arm_mask")
+        T_world_cam = np.asarray(frame.T_world_vehicle_nav, float) @ self.rig.T_vehicle_cam_left
+        camera_motion = None if self._T_world_cam_prev is None else invert_T(T_world_cam) @ self._T_world_cam_prev
+        self._T_world_cam_prev = T_world_cam
+        if self._T_rect_obj is None or self.state == "lost" or (self.evidence.needs_pose and self.state != "tracking"):
+            return self._detect(rectified, masks, clock, timings)
+        assert camera_motion is not None
+        T_pred = self._T_rect_cam @ camera_motion @ invert_T(self._T_rect_cam) @ self._T_rect_obj
+        evidence = self._evidence(rectified, masks, T_pred, self.evidence)
+        clock.lap("evidence")
+        refined = self.optimizer.refine(T_pred, evidence)
+        clock.lap("refine")
+        return self._judge(refined, evidence, rectified, masks, timings, fallback=T_pred)
+
+    def _detect(self, rectified, masks, clock: _Clock, timings: dict[str, float]) -> PoseEstimate:
+        """Search the whole frame; on success the estimate is judged like a tracked one."""
+        found = self.detector.detect(rectified, masks)
+        clock.lap("detect")
+        if found is None:
+            return self._estimate(self.state, 0.0, timings, "object not found in both images")
+        refined, _ = found
+        evidence = self._evidence(rectified, masks, refined.T_rect_obj, self.detector.evidence)
+        clock.lap("evidence")
+        return self._judge(refined, evidence, rectified, masks, timings, fallback=None)
+
+    def _judge(self, refined: Refinement, evidence, rectified, masks, timings, fallback) -> PoseEstimate:
+        """Accept or reject the refined pose by its silhouette IoU in both cameras; set state and confidence."""
+        iou = min(silhouette_iou(refined.contours[side].silhouette, evidence[side]) for side in SIDES)
+        if iou >= self.config.accept_iou:
+            self._T_rect_obj = refined.T_rect_obj
+            self._rejections = 0
+            self.state = "tracking"
+            R_cam_obj = self._T_rect_cam[:3, :3].T @ refined.T_rect_obj[:3, :3]
+            self._covariance = covariance_cam(refined.equations.H, R_cam_obj, self.config.covariance_inflation)
+            for side in SIDES:
+                self.evidence.update(side, rectified[side], refined.contours[side].silhouette, None if masks is None else masks[side])
+            return self._estimate("tracking", confidence_from_iou(iou), timings)
+        self._rejections += 1
+        if fallback is not None:
+            self._T_rect_obj = fallback  # carried by the camera's motion until the evidence agrees again
+        if self._rejections >= self.config.lost_after or self._T_rect_obj is None:
+            self.state = "lost"
+        return self._estimate(self.state, 0.0, timings, f"silhouette IoU {iou:.2f} too low")
+
+    def _evidence(self, rectified, masks, T_rect_obj, provider: Evidence) -> dict[str, EvidenceImage]:
+        """Object probability of each camera's ROI around the pose's projected box, arm pixels masked."""
+        out = {}
+        for side, P in self.optimizer.projections.items():
+            roi = self._roi(T_rect_obj, P)
+            image = rectified[side]
+            if self.preprocessor is not None:
+                image = image.copy()
+                x0, y0, x1, y1 = roi
+                image[y0:y1, x0:x1] = self.preprocessor(np.ascontiguousarray(image[y0:y1, x0:x1]))
+            prob = provider.probability(side, image, roi)
+            out[side] = EvidenceImage.of(prob, roi, None if masks is None else masks[side])
+        return out
+
+    def _roi(self, T_rect_obj: NDArray[np.float64], P: NDArray[np.float64]) -> tuple[int, int, int, int]:
+        """The projected bounding box of the model's vertices, grown, clipped to the image."""
+        X = self.body.vertices @ T_rect_obj[:3, :3].T + T_rect_obj[:3, 3]
+        X = X[X[:, 2] > 0.05]
+        w, h = self.size
+        if len(X) == 0:
+            return 0, 0, w, h
+        uv = projection(P, X)
+        lo, hi = uv.min(axis=0), uv.max(axis=0)
+        grow = self.config.roi_growth * (hi - lo) / 2 + self.config.roi_pad_px
+        x0, y0 = np.floor(np.maximum(lo - grow, 0)).astype(int)
+        x1, y1 = np.ceil(np.minimum(hi + grow, [w, h])).astype(int)
+        if x1 - x0 < 8 or y1 - y0 < 8:
+            return 0, 0, w, h
+        return int(x0), int(y0), int(x1), int(y1)
+
+    def _estimate(self, state: str, confidence: float, timings: dict[str, float], reason: str = "") -> PoseEstimate:
+        T = None if self._T_rect_obj is None else invert_T(self._T_rect_cam) @ self._T_rect_obj
+        timings["total"] = sum(timings.values())
+        return PoseEstimate(T, self._covariance.copy(), state, confidence, timings, reason)
+
+    def _input_problem(self, frame: LiveFrame) -> str | None:
+        """What makes this frame unusable, or None."""
+        w, h = self.size
+        for side in SIDES:
+            image = frame.rgb.get(side) if isinstance(frame.rgb, dict) else None
+            if image is None:
+                return f"the {side} image is missing"
+            if not isinstance(image, np.ndarray) or image.dtype != np.uint8 or image.shape != (h, w, 3):
+                shape = getattr(image, "shape", None)
+                return f"the {side} image must be {h}x{w}x3 uint8, got {getattr(image, 'dtype', type(image).__name__)} {shape}"
+        problem = self.robot.joint_state_problem(tuple(frame.joint_names), np.asarray(frame.joint_angles, dtype=float))
+        if problem is not None:
+            return problem
+        T = np.asarray(frame.T_world_vehicle_nav, dtype=float)
+        if T.shape != (4, 4) or not np.all(np.isfinite(T)) or abs(np.linalg.det(T[:3, :3]) - 1.0) > 1e-3:
+            return "the navigation pose is not a finite rigid transform"
+        if self._last_stamp_ns is not None and int(frame.stamp_ns) <= self._last_stamp_ns:
+            return f"timestamp {int(frame.stamp_ns)} ns does not follow the previous {self._last_stamp_ns} ns"
+        return None
+
+
+class _Clock:
+    """Wall-clock laps into a timings dict (ms)."""
+
+    def __init__(self, timings: dict[str, float]):
+        self.timings, self._t = timings, time.perf_counter()
+
+    def lap(self, name: str) -> None:
+        now = time.perf_counter()
+        self.timings[name] = self.timings.get(name, 0.0) + 1e3 * (now - self._t)
+        self._t = now
