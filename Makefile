@@ -12,9 +12,12 @@ $(STAMP): pyproject.toml scripts/setup-env
 
 env: $(STAMP)
 
-# Main job (until the closed loop exists): the default scene in every water class, one contact sheet.
+# Main job (until the closed loop exists): the default scene in every water class, one contact sheet;
+# then the tracker, from nothing, over an approach to the pipe in coastal water, as a video.
 demo: $(STAMP)
 	$(VENV)/bin/maris render --contact-sheet --out out/contact_sheet.png
+	$(VENV)/bin/maris dataset generate demo --out out/demo_dataset
+	$(VENV)/bin/maris track out/demo_dataset --scene 0 --video out/track_demo.mp4
 
 # CI's test run: everything but tests marked slow, on both cores.
 test: $(STAMP)

@@ -181,19 +181,30 @@ def calibration_section(views: int = 30) -> str:
     return "\n".join(lines)
 
 
-def dataset_sections(spec: str = "test", workers: int = 2, methods: tuple[str, ...] = ("icp-baseline",)) -> tuple[str, str]:
-    """Generate a spec (wall time, frames/s, the largest worker's memory), then evaluate methods on it."""
+def dataset_sections(spec: str = "test", workers: int = 2, tracker: bool = True) -> dict[str, str]:
+    """Generate a spec (wall time, frames/s, the largest worker's memory), then evaluate the methods on it.
+
+    With `tracker`, also the tracker's acceptance figures, its ablations, the trained-objects set
+    for the unseen-object ratio, and its speed on one core.
+    """
     spec_obj = load_spec(spec)
     with tempfile.TemporaryDirectory() as tmp:
+        dataset = Path(tmp) / "dataset"
         start = time.perf_counter()
-        generate(spec, Path(tmp) / "dataset", workers=workers)
+        generate(spec, dataset, workers=workers)
         elapsed = time.perf_counter() - start
-        check_dataset(Path(tmp) / "dataset")
+        check_dataset(dataset)
         # ru_maxrss of the children: the peak resident memory of the largest worker process (KiB on Linux).
         worker_peak_mib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
-        reports = {m: evaluate(Path(tmp) / "dataset", Path(tmp) / m, method=m) for m in methods}
+        reports = {"icp-baseline": evaluate(dataset, Path(tmp) / "icp", method="icp-baseline")}
+        sections = {}
+        if tracker:
+            from maris_vision import bench_tracker  # torch loads only for the tracker's sections
+
+            sections = bench_tracker.sections(dataset, Path(tmp), reports["icp-baseline"], workers)
     frames = spec_obj.scenes * spec_obj.frames_per_scene
-    return _generation_text(spec, spec_obj, workers, elapsed, frames, worker_peak_mib), _evaluation_text(spec, reports)
+    return {"dataset": _generation_text(spec, spec_obj, workers, elapsed, frames, worker_peak_mib),
+            "evaluation": _evaluation_text(spec, reports), **sections}  # fmt: skip
 
 
 EVAL_FIGURES = (
@@ -310,7 +321,7 @@ def arm_mask_section(repeats: int = 300) -> str:
     )
 
 
-SECTIONS = ("dataset", "rendering", "calibration", "arm_mask")
+SECTIONS = ("dataset", "tracker", "rendering", "calibration", "arm_mask")
 
 
 def run(out: Path, frames: int = 40, only: tuple[str, ...] = SECTIONS) -> None:
@@ -318,11 +329,12 @@ def run(out: Path, frames: int = 40, only: tuple[str, ...] = SECTIONS) -> None:
     unknown = set(only) - set(SECTIONS)
     if unknown:
         raise MarisError(f"unknown bench sections {sorted(unknown)}; known: {list(SECTIONS)}")
+    if "tracker" in only and "dataset" not in only:
+        raise MarisError("the tracker section evaluates on the test set the dataset section generates: add 'dataset'")
     # Dataset first: its memory figure reads the peak of this process's children, and no other child may precede.
     if "dataset" in only:
-        dataset, evaluation = dataset_sections()
-        write_section(out, "dataset", dataset)
-        write_section(out, "evaluation", evaluation)
+        for key, text in dataset_sections(tracker="tracker" in only).items():
+            write_section(out, key, text)
     if "rendering" in only:
         write_section(out, "rendering", rendering_section(frames))
     if "calibration" in only:

@@ -74,14 +74,38 @@ def _eval(args: argparse.Namespace) -> None:
         return
     if args.dataset is None or args.out is None:
         raise MarisError("maris eval needs DATASET_DIR and --out OUT_DIR (or --compare OUT_A OUT_B)")
-    switches = {name: False for name in ("arm_mask", "preprocess", "segnet") if getattr(args, f"no_{name}")}
-    summary = evaluate.evaluate(args.dataset, args.out, method=args.method, limit=args.limit, switches=switches, scenes=args.scenes)
+    summary = evaluate.evaluate(args.dataset, args.out, method=args.method, limit=args.limit, switches=_switches(args), scenes=args.scenes)
     overall = summary["overall"]
     print(
         f"{args.out}: {overall['frames']} frames; grasp-ready {overall.get('grasp_ready_10mm_5deg', float('nan')):.3f}, "
         f"5 cm/5 deg {overall.get('rbot_5cm_5deg', float('nan')):.3f}, median translation error "
         f"{overall.get('translation_error_mm_median', float('nan')):.1f} mm; report in {args.out}/report.md"
     )
+
+
+def _switches(args: argparse.Namespace) -> dict[str, bool]:
+    """The tracker switches turned off on the command line (--no-arm-mask, --no-preprocess, --no-segnet)."""
+    return {name: False for name in ("arm_mask", "preprocess", "segnet", "depth") if getattr(args, f"no_{name}", False)}
+
+
+def _train(args: argparse.Namespace) -> None:
+    from maris_vision.perception.training import train
+
+    options = {} if args.epochs is None else {"epochs": args.epochs}
+    train(args.dataset, args.out, seed=args.seed, threads=args.threads, minutes=args.minutes, **options)
+    print(f"{args.out}: trained; curve and log beside it")
+
+
+def _track(args: argparse.Namespace) -> None:
+    from dataclasses import replace
+
+    from maris_vision.perception.track_video import track_scene
+    from maris_vision.perception.tracker import TrackerConfig
+
+    records = track_scene(args.dataset, args.scene, args.video, replace(TrackerConfig(), **_switches(args)))
+    errors = sorted(r["translation_error_mm"] for r in records if r["translation_error_mm"] is not None and r["state"] == "tracking")
+    median = f"{errors[len(errors) // 2]:.1f} mm" if errors else "n/a"
+    print(f"{args.video}: {len(records)} frames, {len(errors)} tracking, median translation error {median}")
 
 
 def _bench(args: argparse.Namespace) -> None:
@@ -99,6 +123,14 @@ def seed_type(text: str) -> int:
     if seed < 0:
         raise argparse.ArgumentTypeError(f"seed must be a non-negative integer, not {seed}")
     return seed
+
+
+def _add_switches(parser: argparse.ArgumentParser) -> None:
+    """The tracker's ablation switches."""
+    parser.add_argument("--no-arm-mask", action="store_true", help="tracker ablation: do not mask the arm")
+    parser.add_argument("--no-preprocess", action="store_true", help="tracker ablation: no lighting preprocessing")
+    parser.add_argument("--no-segnet", action="store_true", help="tracker ablation: colour histograms, not the network")
+    parser.add_argument("--no-depth", action="store_true", help="tracker ablation: no stereo depth modality")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -144,18 +176,32 @@ def build_parser() -> argparse.ArgumentParser:
     evaluation.add_argument("dataset", nargs="?", type=Path, help="dataset directory")
     evaluation.add_argument("--out", type=Path, help="report directory")
     evaluation.add_argument("--method", default="tracker", help="registered method name (tracker, icp-baseline)")
-    evaluation.add_argument("--no-arm-mask", action="store_true", help="tracker ablation: do not mask the arm")
-    evaluation.add_argument("--no-preprocess", action="store_true", help="tracker ablation: no lighting preprocessing")
-    evaluation.add_argument("--no-segnet", action="store_true", help="tracker ablation: colour histograms, not the network")
+    _add_switches(evaluation)
     evaluation.add_argument("--scenes", type=int, nargs="+", help="evaluate only these scene ids")
     evaluation.add_argument("--limit", type=int, help="evaluate at most N frames")
     evaluation.add_argument("--compare", nargs=2, metavar=("OUT_A", "OUT_B"), help="print two reports side by side")
     evaluation.set_defaults(func=_eval)
 
+    training = sub.add_parser("train", help="train the segmentation network on a rendered dataset")
+    training.add_argument("--dataset", required=True, type=Path, help="BOP-stereo dataset with a train split")
+    training.add_argument("--out", required=True, type=Path, help="weights file (.pt); the curve and log go beside it")
+    training.add_argument("--epochs", type=int, default=None, help="default: the committed weights' setting")
+    training.add_argument("--seed", type=seed_type, default=0)
+    training.add_argument("--threads", type=int, default=1, help="torch threads (the committed weights: 1; results depend on it)")
+    training.add_argument("--minutes", type=float, help="stop after this many minutes")
+    training.set_defaults(func=_train)
+
+    track = sub.add_parser("track", help="track one dataset scene and write a video with the outline and arm mask")
+    track.add_argument("dataset", type=Path, help="dataset directory")
+    track.add_argument("--scene", type=int, required=True)
+    track.add_argument("--video", type=Path, required=True, help="output .mp4")
+    _add_switches(track)
+    track.set_defaults(func=_track)
+
     bench = sub.add_parser("bench", help="measure the project's figures and write docs/benchmarks.md")
     bench.add_argument("--out", default="docs/benchmarks.md")
     bench.add_argument("--frames", type=int, default=40)
-    bench.add_argument("--only", nargs="+", metavar="SECTION", help="measure only these sections (dataset, rendering, calibration, arm_mask)")
+    bench.add_argument("--only", nargs="+", metavar="SECTION", help="measure only these sections (dataset, tracker, rendering, calibration, arm_mask)")
     bench.set_defaults(func=_bench)
     return parser
 

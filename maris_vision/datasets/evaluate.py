@@ -23,6 +23,7 @@ from maris_vision.datasets.check import DISTANCE_EDGES_M, OCCLUSION_EDGES, split
 from maris_vision.datasets.methods import DEFAULT_METHOD, METHODS, make_method
 from maris_vision.datasets.methods.base import Estimate, LiveFrame
 from maris_vision.datasets.metrics import (
+    WRONG_ERROR_M,
     FrameErrors,
     Symmetry,
     TrackedFrame,
@@ -40,6 +41,8 @@ log = logging.getLogger(__name__)
 
 GRASP_RANGE_M = 1.2  # the grasp-ready figure of the acceptance tables counts frames within this range
 ADD_AUC_MAX_M = 0.10  # AUC of ADD(-S) up to 10 cm, as YCB-Video reports it
+CONFIDENT = 0.5  # a frame whose confidence reaches this and whose error exceeds 5 cm is "confident but wrong"
+LOCK_FRAMES = 5  # "locked from nothing within 5 frames"
 POINTS_FOR_METRICS = 2000  # model vertices used for ADD/ADD-S/MSSD/MSPD (deterministic subsample)
 
 
@@ -63,7 +66,8 @@ class FrameRecord:
     T_est: list[list[float]] | None
 
 
-def _live(sample) -> LiveFrame:
+def live_frame(sample) -> LiveFrame:
+    """The frame a live system would have received for a dataset sample (no ground truth)."""
     robot = sample.robot
     return LiveFrame(
         rgb=sample.rgb,
@@ -102,7 +106,7 @@ def run_method(
             if n == 0:
                 method.start_sequence(rig, model, gt.T_cam_obj if method.needs_first_pose else None)
             t0 = time.perf_counter()
-            estimate = method.process(_live(sample))
+            estimate = method.process(live_frame(sample))
             elapsed_ms = 1000 * (time.perf_counter() - t0)
             records.append(_record(scene_id, sample, gt, model, symmetries[gt.obj_id], conditions, estimate, elapsed_ms, rig.K1))
     return records, {"split": split, "rig": rig, "models": models}
@@ -155,6 +159,7 @@ def figures(records: list[FrameRecord]) -> dict:
         sequences.setdefault(r.scene_id, []).append(TrackedFrame(r.time_s, r.state, r.errors.translation_m if r.errors else np.inf))
     seq = [sequence_figures(frames) for frames in sequences.values()]
     locks = [s.time_to_first_lock_s for s in seq if s.initialised]
+    within_1m = [r.errors.translation_m for r in records if r.errors is not None and r.distance_m <= 1.0]
     return {
         "frames": n,
         "estimated_fraction": len(scored) / n,
@@ -171,9 +176,24 @@ def figures(records: list[FrameRecord]) -> dict:
         "initialisation_success": sum(s.initialised for s in seq) / len(seq),
         "time_to_first_lock_s_median": float(np.median(locks)) if locks else float("inf"),
         "confident_but_wrong_rate": confident_wrong_rate(seq),
+        "confident_wrong_frames": sum(1 for r in records if r.score >= CONFIDENT and not (r.errors and r.errors.translation_m <= WRONG_ERROR_M)) / n,
+        "locked_within_5_frames": _locked_within(records, LOCK_FRAMES),
+        "translation_error_mm_median_within_1m": float(1000 * np.median(within_1m)) if within_1m else float("nan"),
         "time_ms_mean": float(np.mean([r.time_ms for r in records])),
         "time_ms_p95": float(np.percentile([r.time_ms for r in records], 95)),
     }
+
+
+def _locked_within(records: list[FrameRecord], frames: int) -> float:
+    """Share of scenes whose estimate is tracking and within 5 cm / 5 deg by their `frames`-th frame."""
+    scenes: dict[int, list[FrameRecord]] = {}
+    for r in records:
+        scenes.setdefault(r.scene_id, []).append(r)
+    locked = 0
+    for items in scenes.values():
+        first = sorted(items, key=lambda r: r.im_id)[:frames]
+        locked += any(r.state == "tracking" and r.errors is not None and r.errors.rbot_success for r in first)
+    return locked / len(scenes) if scenes else float("nan")
 
 
 def report(records: list[FrameRecord]) -> dict:
@@ -212,7 +232,7 @@ def evaluate(
         raise MarisError(f"unknown method {method!r}; known: {sorted(METHODS)}")
     dataset_dir, out_dir = Path(dataset_dir), Path(out_dir)
     records, context = run_method(dataset_dir, method, limit, switches, scenes)
-    label = " ".join([method] + [f"--no-{k.replace('_', '-')}" for k, on in (switches or {}).items() if not on])
+    label = " ".join([method] + [f"--{'' if on else 'no-'}{k.replace('_', '-')}" for k, on in (switches or {}).items()])
     out_dir.mkdir(parents=True, exist_ok=True)
     write_results_csv(out_dir / "results.csv", records)
     summary = {"method": label, "dataset": str(dataset_dir), "split": context["split"], **report(records)}
@@ -235,7 +255,8 @@ def _json_default(value):
 
 COMPARED = (
     "frames", "grasp_ready_within_1.2m", "grasp_ready_10mm_5deg", "rbot_5cm_5deg", "add_s_below_0.1d", "auc_add_s_10cm",
-    "translation_error_mm_median", "rotation_error_deg_median", "confident_but_wrong_rate", "time_ms_mean",
+    "translation_error_mm_median", "translation_error_mm_median_within_1m", "rotation_error_deg_median",
+    "locked_within_5_frames", "confident_wrong_frames", "confident_but_wrong_rate", "time_ms_mean",
 )  # fmt: skip
 
 

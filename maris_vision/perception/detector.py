@@ -30,7 +30,7 @@ class DetectorParams:
     """Blob and hypothesis settings."""
 
     min_area_px: int = 120
-    tilts_deg: tuple[float, ...] = (-40.0, 0.0, 40.0)
+    tilts_deg: tuple[float, ...] = (-40.0, -20.0, 0.0, 20.0, 40.0)
     rolls: int = 4  # rolls about the long axis tried for a body that is not symmetric about it
     coarse_steps_px: tuple[float, ...] = (8.0, 4.0, 2.0, 2.0)
     depth_range_m: tuple[float, float] = (0.25, 5.0)
@@ -75,8 +75,9 @@ class Detector:
         u, v = blobs["left"].centroid
         ray = np.array([(u - cx) / f, (v - cy) / f, 1.0])
         centre = ray * depth
+        rotations = self._orientations(ray / np.linalg.norm(ray), blobs["left"].direction)
         best: tuple[Refinement, float] | None = None
-        for R in self._orientations(ray / np.linalg.norm(ray), blobs["left"].direction):
+        for R in rotations:
             T = make_T(R, centre - R @ self.body.centre)
             refined = self.optimizer.refine(T, evidence, self.params.coarse_steps_px)
             score = min(silhouette_iou(refined.contours[side].silhouette, evidence[side]) for side in evidence)

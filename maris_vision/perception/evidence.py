@@ -38,9 +38,19 @@ class SegnetEvidence(Evidence):
     """The compact segmentation network's object channel."""
 
     def __init__(self, weights: str | Path | None = None):
+        import torch
+
         from maris_vision.perception.segnet import ObjectSegmenter  # torch loads only when the network is used
 
+        # One thread: the tracker's speed targets are per core, and with a fixed thread count the
+        # network's output (and so every estimate) does not depend on how many cores the machine has.
+        torch.set_num_threads(1)
         self.segmenter = ObjectSegmenter(weights)
+        # The first inference of each input shape is slow (allocation, kernel selection): pay it here,
+        # not in the first frame's initialisation.
+        blank = np.zeros((480, 640, 3), np.uint8)
+        self.segmenter.probability(blank)
+        self.segmenter.probability(blank, (0, 0, 64, 64))
 
     def probability(self, side: str, rgb: NDArray[np.uint8], roi: Roi | None = None) -> NDArray[np.float32]:
         """The network's object probability (the same network for both cameras)."""

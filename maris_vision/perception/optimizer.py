@@ -17,7 +17,9 @@ from numpy.typing import NDArray
 from maris_vision.geometry import se3_exp
 from maris_vision.perception.body import Body, Contour
 from maris_vision.perception.modalities.base import NormalEquations
+from maris_vision.perception.modalities.depth import DepthModality
 from maris_vision.perception.modalities.region import EvidenceImage, LineFit, RegionModality
+from maris_vision.perception.roi_stereo import DisparityImage
 
 
 @dataclass(frozen=True)
@@ -27,9 +29,14 @@ class OptimizerParams:
     steps_px: tuple[float, ...] = (4.0, 2.0, 1.0, 1.0, 1.0)  # line sample spacing, one per iteration
     contour_at: tuple[int, ...] = (0, 2)  # iterations that recompute the contour (a few ms each)
     contour_points: int = 200  # per camera
+    # A prior on the pose of the start of the refinement (the prediction), as information per rad^2
+    # and per m^2 (1e3 and 1e4: about 2 deg and 1 cm). The data constrain lateral position and the
+    # outline's direction far more; the prior matters where they are weak (depth, tilt towards the
+    # camera), and there it filters the frame-to-frame jitter.
     rotation_damping: float = 1e3
     translation_damping: float = 1e4
     symmetry_damping: float = 1e8
+    depth_gates_m: tuple[float, ...] = (0.05, 0.03, 0.02, 0.015, 0.01)  # depth partners farther are dropped
     max_rotation_step: float = 0.3  # rad per iteration
     max_translation_step: float = 0.1  # m per iteration
 
@@ -48,9 +55,11 @@ class Optimizer:
     """Refines a pose of `body` seen by rectified cameras `projections` (side -> 3x4 P)."""
 
     def __init__(self, body: Body, projections: dict[str, NDArray[np.float64]], size: tuple[int, int],
-                 region: RegionModality | None = None, params: OptimizerParams = OptimizerParams()):  # fmt: skip
+                 region: RegionModality | None = None, depth: DepthModality | None = None,
+                 params: OptimizerParams = OptimizerParams()):  # fmt: skip
         self.body, self.projections, self.size = body, projections, size
         self.region = region or RegionModality()
+        self.depth = depth
         self.params = params
         damping = np.diag([params.rotation_damping] * 3 + [params.translation_damping] * 3)
         for axis in body.symmetry_axes:
@@ -58,13 +67,14 @@ class Optimizer:
         self.damping = damping
 
     def refine(self, T_rect_obj: NDArray[np.float64], evidence: dict[str, EvidenceImage],
-               steps_px: tuple[float, ...] | None = None) -> Refinement:  # fmt: skip
-        """Run the iteration schedule (or `steps_px`) from T_rect_obj."""
+               steps_px: tuple[float, ...] | None = None, disparity: DisparityImage | None = None) -> Refinement:  # fmt: skip
+        """Run the iteration schedule (or `steps_px`) from T_rect_obj; with `disparity`, the depth modality joins."""
         p = self.params
         T = np.array(T_rect_obj, dtype=float)
         contours: dict[str, Contour] = {}
         lines: dict[str, LineFit] = {}
         total = NormalEquations.zero()
+        moved = np.zeros(6)  # the twist from the start, to first order: what the prior pulls back
         for i, step in enumerate(steps_px or p.steps_px):
             if i in p.contour_at or not contours:
                 contours = {side: self.body.contour(T, P, self.size, max_points=p.contour_points) for side, P in self.projections.items()}
@@ -72,10 +82,13 @@ class Optimizer:
             for side, P in self.projections.items():
                 eq, lines[side] = self.region.equations(T, P, contours[side], evidence[side], step)
                 total = total + eq
+            if disparity is not None and self.depth is not None:
+                total = total + self.depth.equations(T, disparity, p.depth_gates_m[min(i, len(p.depth_gates_m) - 1)])
             if total.count < 6:
                 break
-            xi = np.linalg.solve(total.H + self.damping, total.g)
-            T = T @ se3_exp(_clamp(xi, p.max_rotation_step, p.max_translation_step))
+            xi = _clamp(np.linalg.solve(total.H + self.damping, total.g - self.damping @ moved), p.max_rotation_step, p.max_translation_step)
+            T = T @ se3_exp(xi)
+            moved += xi
         return Refinement(T, total, contours, lines)
 
 

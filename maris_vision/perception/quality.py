@@ -35,14 +35,36 @@ def confidence_from_iou(iou: float, low: float = 0.6, high: float = 0.85) -> flo
     return float(np.clip((iou - low) / (high - low), 0.0, 1.0))
 
 
-def covariance_cam(H: NDArray[np.float64], R_cam_obj: NDArray[np.float64], inflation: float) -> NDArray[np.float64]:
+def stability(T_predicted: NDArray[np.float64], T_refined: NDArray[np.float64],
+              translation_m: tuple[float, float] = (0.005, 0.02), rotation_deg: tuple[float, float] = (1.0, 4.0)) -> float:  # fmt: skip
+    """In [0, 1]: 1 when the refinement moved the prediction less than the first bound, 0 beyond the second.
+
+    The object rests and navigation carries the camera's motion, so a converged track barely moves
+    from its prediction; a large correction means the estimate is still settling or jumping between
+    fits that explain the outline equally well (depth against tilt, far away).
+    """
+    delta = np.linalg.inv(T_predicted) @ T_refined
+    moved = float(np.linalg.norm(T_refined[:3, 3] - T_predicted[:3, 3]))
+    turned = float(np.degrees(np.arccos(np.clip((np.trace(delta[:3, :3]) - 1) / 2, -1.0, 1.0))))
+    scores = [1.0 - (value - lo) / (hi - lo) for value, (lo, hi) in ((moved, translation_m), (turned, rotation_deg))]
+    return float(np.clip(min(scores), 0.0, 1.0))
+
+
+def covariance_cam(
+    H: NDArray[np.float64], R_cam_obj: NDArray[np.float64], inflation: float, symmetry_axes: list[NDArray[np.float64]] = ()
+) -> NDArray[np.float64]:  # fmt: skip
     """6x6 covariance of (x, y, z, rx, ry, rz) in the camera frame from the body-twist information H.
 
     Position is the object origin's, rotation a small rotation vector about it in camera axes; a
     direction without information gets the unconstrained variances instead of a near-infinite one.
+    A continuous symmetry's spin carries no information by definition (what a faceted mesh seems
+    to tell about it is an artefact), so it is projected out of H first.
     """
+    keep = np.eye(6)
+    for axis in symmetry_axes:
+        keep[:3, :3] -= np.outer(axis, axis)
     prior = np.diag([1.0 / UNCONSTRAINED_ROTATION_VAR] * 3 + [1.0 / UNCONSTRAINED_TRANSLATION_VAR] * 3)
-    cov_twist = np.linalg.inv(H / inflation + prior)  # (omega, v) in the object frame
+    cov_twist = np.linalg.inv(keep @ H @ keep / inflation + prior)  # (omega, v) in the object frame
     J = np.zeros((6, 6))
     J[:3, 3:] = R_cam_obj  # translation of the origin: R v
     J[3:, :3] = R_cam_obj  # rotation in camera axes: R omega

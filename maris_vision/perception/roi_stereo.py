@@ -25,6 +25,7 @@ class StereoParams:
     speckle_window: int = 50
     speckle_range: int = 2
     min_range_px: int = 16
+    scale: float = 0.5  # matching runs on images resized by this (4x fewer pixels, half the disparities)
 
 
 @dataclass(frozen=True)
@@ -55,7 +56,22 @@ class RoiStereo:
     def compute(
         self, left: NDArray[np.uint8], right: NDArray[np.uint8], roi: tuple[int, int, int, int], disparity_range: tuple[float, float]
     ) -> DisparityImage:
-        """Match the left ROI (grey rectified images) for disparities in `disparity_range` (px)."""
+        """Match the left ROI (grey rectified images) for disparities in `disparity_range` (px, full resolution)."""
+        s = self.params.scale
+        if s == 1.0:
+            return self._compute(left, right, roi, disparity_range)
+        x0, y0, x1, y1 = roi
+        small = [cv2.resize(image, None, fx=s, fy=s, interpolation=cv2.INTER_AREA) for image in (left, right)]
+        h, w = small[0].shape
+        small_roi = (int(x0 * s), int(y0 * s), max(int(x0 * s) + 1, min(w, int(np.ceil(x1 * s)))), max(int(y0 * s) + 1, min(h, int(np.ceil(y1 * s)))))
+        coarse = self._compute(small[0], small[1], small_roi, (disparity_range[0] * s, disparity_range[1] * s))
+        # Back to full resolution: each coarse pixel covers 1/s x 1/s pixels, disparities scale by 1/s.
+        ys = np.clip(((np.arange(y0, y1) + 0.5) * s).astype(int) - small_roi[1], 0, coarse.disparity.shape[0] - 1)
+        xs = np.clip(((np.arange(x0, x1) + 0.5) * s).astype(int) - small_roi[0], 0, coarse.disparity.shape[1] - 1)
+        return DisparityImage(coarse.disparity[np.ix_(ys, xs)] / s, x0, y0)
+
+    def _compute(self, left, right, roi, disparity_range) -> DisparityImage:
+        """SGBM on the ROI at the images' own resolution."""
         p = self.params
         x0, y0, x1, y1 = roi
         d_min = max(0, int(np.floor(disparity_range[0])) - 2)
@@ -63,14 +79,16 @@ class RoiStereo:
         span = 16 * int(np.ceil(span / 16))
         # The right strip starts d_min + span left of the ROI so every match is inside it; the left
         # crop is padded the same way, since SGBM leaves the first numDisparities columns empty.
-        pad = d_min + span
+        pad = d_min + span + p.block_size
         xs = max(0, x0 - pad)
         sgbm = cv2.StereoSGBM.create(
             minDisparity=d_min, numDisparities=span, blockSize=p.block_size,
             P1=8 * p.block_size**2, P2=32 * p.block_size**2, disp12MaxDiff=1,
             uniquenessRatio=p.uniqueness_ratio, speckleWindowSize=p.speckle_window, speckleRange=p.speckle_range,
         )  # fmt: skip
-        disp16 = sgbm.compute(left[y0:y1, xs:x1], right[y0:y1, xs:x1])[:, x0 - xs :]
+        # Zero columns make up what the image border cuts off of the strip, so SGBM always has its range.
+        fill = ((0, 0), (pad - (x0 - xs), 0))
+        disp16 = sgbm.compute(np.pad(left[y0:y1, xs:x1], fill), np.pad(right[y0:y1, xs:x1], fill))[:, pad:]
         disparity = disp16.astype(np.float32) / 16.0
         disparity[disp16 < 16 * d_min] = np.nan  # SGBM marks invalid pixels with minDisparity - 1
         return DisparityImage(disparity, x0, y0)

@@ -29,10 +29,12 @@ from maris_vision.perception.body import Body, projection
 from maris_vision.perception.detector import Detector
 from maris_vision.perception.evidence import Evidence, HistogramEvidence, SegnetEvidence
 from maris_vision.perception.frame import LiveFrame
+from maris_vision.perception.modalities.depth import DepthModality
 from maris_vision.perception.modalities.region import EvidenceImage
 from maris_vision.perception.optimizer import Optimizer, OptimizerParams, Refinement
 from maris_vision.perception.preprocess import Preprocessor
-from maris_vision.perception.quality import confidence_from_iou, covariance_cam, silhouette_iou
+from maris_vision.perception.roi_stereo import DisparityImage, RoiStereo
+from maris_vision.perception.quality import confidence_from_iou, covariance_cam, silhouette_iou, stability
 from maris_vision.rig import SIDES, StereoRig
 from maris_vision.robot import UVMSModel
 
@@ -47,12 +49,15 @@ class TrackerConfig:
 
     arm_mask: bool = True
     segnet: bool = True  # False: colour histograms track (the network still initialises)
-    preprocess: bool = False  # lighting-robust preprocessing of the ROI before histogram evidence
+    preprocess: bool = False  # lighting-robust preprocessing of the ROI before the evidence
+    depth: bool = True  # stereo depth on the ROI joins the region modality
     roi_growth: float = 0.25  # ROI = predicted silhouette box grown by this share of its size...
     roi_pad_px: int = 12  # ...plus this many pixels
     accept_iou: float = 0.6  # below this in either camera the frame's estimate is rejected
     lost_after: int = 3  # consecutive rejected frames before the state is `lost`
-    covariance_inflation: float = 4.0  # lines are not independent: their information is shared
+    covariance_inflation: float = 4.0
+    settle_frames: int = 3  # confidence ramps up over this many tracked frames after a detection
+    edge_offset_rate: float = 0.2  # how fast the running edge-offset estimate follows each frame's  # lines are not independent: their information is shared
     optimizer: OptimizerParams = field(default_factory=OptimizerParams)
 
 
@@ -84,7 +89,9 @@ class Tracker:
         segnet = SegnetEvidence(weights)
         self.evidence: Evidence = segnet if config.segnet else HistogramEvidence()
         self.preprocessor = Preprocessor() if config.preprocess else None
-        self.optimizer = Optimizer(self.body, {"left": rig.P1, "right": rig.P2}, self.size, params=config.optimizer)
+        depth = DepthModality(self.body, rig.P1, rig.baseline_m) if config.depth else None
+        self.stereo = RoiStereo()
+        self.optimizer = Optimizer(self.body, {"left": rig.P1, "right": rig.P2}, self.size, depth=depth, params=config.optimizer)
         self.detector = Detector(self.body, self.optimizer, segnet)
         self.reset()
 
@@ -95,11 +102,20 @@ class Tracker:
         self._T_world_cam_prev: NDArray[np.float64] | None = None
         self._last_stamp_ns: int | None = None
         self._rejections = 0
+        self._settled = 0  # consecutive tracked frames since the last detection, up to settle_frames
         self._covariance = np.diag([1.0] * 3 + [np.pi**2 / 3] * 3)
         self.evidence.reset()
 
     def process(self, frame: LiveFrame) -> PoseEstimate:
         """One stereo frame in, one pose estimate out (never raises for bad data)."""
+        try:
+            return self._process(frame)
+        except (cv2.error, np.linalg.LinAlgError, ValueError) as exc:  # degenerate data deep inside a component
+            log.exception("frame failed")
+            self._rejections += 1
+            return self._estimate("lost", 0.0, {}, f"frame failed: {type(exc).__name__}: {str(exc).splitlines()[0]}")
+
+    def _process(self, frame: LiveFrame) -> PoseEstimate:
         timings: dict[str, float] = {}
         clock = _Clock(timings)
         problem = self._input_problem(frame)
@@ -120,7 +136,11 @@ class Tracker:
         T_pred = self._T_rect_cam @ camera_motion @ invert_T(self._T_rect_cam) @ self._T_rect_obj
         evidence = self._evidence(rectified, masks, T_pred, self.evidence)
         clock.lap("evidence")
-        refined = self.optimizer.refine(T_pred, evidence)
+        left = evidence["left"]
+        roi = (left.x0, left.y0, left.x0 + left.probability.shape[1], left.y0 + left.probability.shape[0])
+        disparity = self._disparity(rectified, masks, roi, T_pred) if self.config.depth else None
+        clock.lap("stereo")
+        refined = self.optimizer.refine(T_pred, evidence, disparity=disparity)
         clock.lap("refine")
         return self._judge(refined, evidence, rectified, masks, timings, fallback=T_pred)
 
@@ -138,15 +158,18 @@ class Tracker:
     def _judge(self, refined: Refinement, evidence, rectified, masks, timings, fallback) -> PoseEstimate:
         """Accept or reject the refined pose by its silhouette IoU in both cameras; set state and confidence."""
         iou = min(silhouette_iou(refined.contours[side].silhouette, evidence[side]) for side in SIDES)
+        steady = 0.0 if fallback is None else stability(fallback, refined.T_rect_obj)
         if iou >= self.config.accept_iou:
             self._T_rect_obj = refined.T_rect_obj
             self._rejections = 0
+            self._settled = min(self.config.settle_frames, self._settled + 1) if fallback is not None else 0
             self.state = "tracking"
             R_cam_obj = self._T_rect_cam[:3, :3].T @ refined.T_rect_obj[:3, :3]
-            self._covariance = covariance_cam(refined.equations.H, R_cam_obj, self.config.covariance_inflation)
+            self._covariance = covariance_cam(refined.equations.H, R_cam_obj, self.config.covariance_inflation, self.body.symmetry_axes)
             for side in SIDES:
                 self.evidence.update(side, rectified[side], refined.contours[side].silhouette, None if masks is None else masks[side])
-            return self._estimate("tracking", confidence_from_iou(iou), timings)
+            confidence = confidence_from_iou(iou) * steady * self._settled / self.config.settle_frames
+            return self._estimate("tracking", confidence, timings)
         self._rejections += 1
         if fallback is not None:
             self._T_rect_obj = fallback  # carried by the camera's motion until the evidence agrees again
@@ -167,6 +190,20 @@ class Tracker:
             prob = provider.probability(side, image, roi)
             out[side] = EvidenceImage.of(prob, roi, None if masks is None else masks[side])
         return out
+
+    def _disparity(self, rectified, masks, roi: tuple[int, int, int, int], T_rect_obj) -> DisparityImage:
+        """Stereo disparity of the left ROI, searched only over the disparities the body's depth span allows."""
+        z = (self.body.vertices @ T_rect_obj[:3, :3].T + T_rect_obj[:3, 3])[:, 2]
+        fB = self.rig.P1[0, 0] * self.rig.baseline_m
+        margin = 0.1 + 0.05 * float(np.max(z))
+        near, far = max(float(np.min(z)) - margin, 0.1), float(np.max(z)) + margin
+        x_lo = max(0, roi[0] - int(fB / near) - 16)
+        grey = {side: cv2.cvtColor(rectified[side][roi[1] : roi[3], x_lo : roi[2]], cv2.COLOR_RGB2GRAY) for side in SIDES}
+        local = self.stereo.compute(grey["left"], grey["right"], (roi[0] - x_lo, 0, roi[2] - x_lo, roi[3] - roi[1]), (fB / far, fB / near))
+        disparity = local.disparity
+        if masks is not None:
+            disparity = np.where(masks["left"][roi[1] : roi[3], roi[0] : roi[2]], np.nan, disparity)
+        return DisparityImage(disparity, roi[0], roi[1])
 
     def _roi(self, T_rect_obj: NDArray[np.float64], P: NDArray[np.float64]) -> tuple[int, int, int, int]:
         """The projected bounding box of the model's vertices, grown, clipped to the image."""

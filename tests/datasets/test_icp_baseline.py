@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from maris_vision.datasets.bop import BopStereoDataset
+from maris_vision.datasets.evaluate import live_frame
 from maris_vision.datasets.methods.base import LiveFrame
 from maris_vision.datasets.methods.icp_baseline import (
     IcpBaseline,
@@ -43,18 +44,6 @@ def model():
     return load_object("pipe_orange")
 
 
-def _live(sample) -> LiveFrame:
-    """What the live system gets of a dataset frame."""
-    robot = sample.robot
-    return LiveFrame(
-        rgb=sample.rgb,
-        stamp_ns=robot["stamp_ns"],
-        joint_names=tuple(robot["joint_names"]),
-        joint_angles=robot["joint_angles"],
-        T_world_vehicle_nav=robot["T_world_vehicle_nav"],
-    )
-
-
 def _axis_angle_deg(T_a, T_b) -> float:
     """Angle between the pipe axes (object z) of two poses, sign-free: the pipe's symmetries leave only it."""
     return float(np.rad2deg(np.arccos(min(1.0, abs(T_a[:3, 2] @ T_b[:3, 2])))))
@@ -70,7 +59,7 @@ def tracked(smoke_dataset, model):
         for i, sample in enumerate(smoke_dataset.frames(scene_id)):
             if i == 0:
                 method.start_sequence(rig, model, sample.gt["left"][0].T_cam_obj)
-            results.append((sample, method.process(_live(sample))))
+            results.append((sample, method.process(live_frame(sample))))
     return results
 
 
@@ -110,7 +99,7 @@ def test_a_perturbed_start_converges(smoke_dataset, model, tracked):
             start[:3, 3] += 0.02 * direction / np.linalg.norm(direction)
             method = IcpBaseline()
             method.start_sequence(rig, model, start)
-            T = method.process(_live(sample)).T_cam_left_obj
+            T = method.process(live_frame(sample)).T_cam_left_obj
             start_pos.append(np.linalg.norm(start[:3, 3] - T_ref[:3, 3]))
             end_pos.append(np.linalg.norm(T[:3, 3] - T_ref[:3, 3]))
             start_axis.append(_axis_angle_deg(start, T_ref))
@@ -131,7 +120,7 @@ def test_black_images_are_lost_without_error(smoke_dataset, model):
     T0 = sample.gt["left"][0].T_cam_obj
     method.start_sequence(rig, model, T0)
     black = np.zeros((rig.image_height, rig.image_width, 3), np.uint8)
-    frame = _live(sample)
+    frame = live_frame(sample)
     for _ in range(2):  # and again: a lost frame leaves the method ready for the next
         estimate = method.process(LiveFrame({"left": black, "right": black}, frame.stamp_ns, frame.joint_names,
                                             frame.joint_angles, frame.T_world_vehicle_nav))  # fmt: skip

@@ -32,6 +32,11 @@ class RegionParams:
     probability_clip: float = 0.02  # no pixel is ever certain: bounds one pixel's vote
     variance_floor_px2: float = 0.25
     max_masked_fraction: float = 0.4
+    # Where the evidence puts an edge relative to the true one (px, outward positive): the network
+    # segments slightly thin. Measured at the true poses of the train split (40 scenes, every 4th
+    # frame; median per frame): clear -0.32, coastal -0.36, turbid -0.43 px. Left uncorrected, it
+    # reads as scale, i.e. depth, which the outline's size constrains four times more than its disparity.
+    edge_bias_px: float = -0.35
 
 
 @dataclass(frozen=True)
@@ -90,7 +95,7 @@ class RegionModality:
         d = self._steps[self._offsets] * step_px
         mean = posterior @ d
         variance = posterior @ d**2 - mean**2 + p.variance_floor_px2
-        return LineFit(np.flatnonzero(usable), mean, variance, _contrast(prob, posterior, self._offsets))
+        return LineFit(np.flatnonzero(usable), mean - p.edge_bias_px, variance, _contrast(prob, posterior, self._offsets))
 
     def equations(
         self, T_rect_obj: NDArray[np.float64], P: NDArray[np.float64], contour: Contour, evidence: EvidenceImage, step_px: float

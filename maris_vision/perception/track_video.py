@@ -1,0 +1,87 @@
+"""`maris track`: run the tracker over one dataset scene and write a video of what it saw and concluded.
+
+Each video frame shows both rectified images side by side: the arm mask tinted blue, the estimated
+model outline (green while tracking with confidence >= 0.5, orange when unsure, none before the
+first lock) and, thin and white, the ground-truth outline the dataset records, with the state,
+confidence and translation error written on top.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+from tqdm import tqdm
+
+from maris_vision.datasets.bop import BopStereoDataset
+from maris_vision.datasets.evaluate import live_frame
+from maris_vision.datasets.check import splits
+from maris_vision.errors import MarisError
+from maris_vision.geometry import make_T
+from maris_vision.perception.tracker import Tracker, TrackerConfig
+from maris_vision.rig import SIDES
+
+log = logging.getLogger(__name__)
+
+
+def track_scene(dataset_dir: str | Path, scene: int, video: str | Path, config: TrackerConfig = TrackerConfig()) -> list[dict]:
+    """Track scene `scene` of a dataset, write the MP4 `video`, return one summary dict per frame."""
+    dataset_dir = Path(dataset_dir)
+    if not dataset_dir.is_dir():
+        raise MarisError("dataset directory not found", dataset_dir)
+    found = splits(dataset_dir)
+    if len(found) != 1:
+        raise MarisError(f"expected one split folder, found {found}", dataset_dir)
+    dataset = BopStereoDataset(dataset_dir, found[0])
+    if scene not in dataset.scenes():
+        raise MarisError(f"scene {scene} not in the dataset (scenes {dataset.scenes()})", dataset_dir)
+    rig = dataset.rig()
+    frames = list(dataset.frames(scene))
+    model = dataset.model(frames[0].gt["left"][0].obj_id)
+    tracker = Tracker(rig, model, config=config)
+    T_rect_cam = make_T(rig.R1, np.zeros(3))
+    w, h = rig.size
+    maps = {side: rig.rectification_maps(side, cv2.CV_16SC2) for side in SIDES}
+    Path(video).parent.mkdir(parents=True, exist_ok=True)
+    writer = cv2.VideoWriter(str(video), cv2.VideoWriter.fourcc(*"mp4v"), 10.0, (2 * w, h))
+    if not writer.isOpened():
+        raise MarisError("cannot open an MP4 writer (OpenCV without a video backend?)", video)
+    records = []
+    try:
+        for sample in tqdm(frames, desc=f"track scene {scene}", unit="frame"):
+            frame = live_frame(sample)
+            estimate = tracker.process(frame)
+            T_true = sample.gt["left"][0].T_cam_obj
+            error_mm = None if estimate.T_cam_left_obj is None else 1e3 * float(np.linalg.norm(estimate.T_cam_left_obj[:3, 3] - T_true[:3, 3]))
+            records.append({"im_id": sample.im_id, "state": estimate.state, "confidence": estimate.confidence,
+                            "translation_error_mm": error_mm, "time_ms": estimate.timings_ms.get("total")})  # fmt: skip
+            masks = tracker.masker.masks(frame.joint_names, frame.joint_angles) if tracker.masker else None
+            panels = []
+            for side in SIDES:
+                image = cv2.remap(sample.rgb[side], *maps[side], cv2.INTER_LINEAR)
+                P = rig.P1 if side == "left" else rig.P2
+                if masks is not None:
+                    image[masks[side]] = (0.6 * image[masks[side]] + 0.4 * np.array([40, 90, 255])).astype(np.uint8)
+                _draw_outline(image, tracker, T_rect_cam @ T_true, P, (255, 255, 255), 1)
+                if estimate.T_cam_left_obj is not None:
+                    colour = (60, 220, 60) if estimate.state == "tracking" and estimate.confidence >= 0.5 else (255, 150, 0)
+                    _draw_outline(image, tracker, T_rect_cam @ estimate.T_cam_left_obj, P, colour, 2)
+                panels.append(image)
+            canvas = np.hstack(panels)
+            text = f"frame {sample.im_id}  {estimate.state}  confidence {estimate.confidence:.2f}"
+            text += "" if error_mm is None else f"  error {error_mm:.1f} mm"
+            cv2.putText(canvas, text, (10, 24), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 255, 255), 2, cv2.LINE_AA)
+            writer.write(cv2.cvtColor(canvas, cv2.COLOR_RGB2BGR))
+    finally:
+        writer.release()
+    return records
+
+
+def _draw_outline(image: NDArray[np.uint8], tracker: Tracker, T_rect_obj: NDArray[np.float64], P: NDArray[np.float64], colour, thickness: int) -> None:
+    """Draw the outer outline of the body's silhouette at a pose."""
+    silhouette = tracker.body.silhouette(T_rect_obj, P, tracker.size)
+    contours, _ = cv2.findContours(silhouette, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    cv2.drawContours(image, contours, -1, colour, thickness, cv2.LINE_AA)

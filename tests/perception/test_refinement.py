@@ -1,0 +1,125 @@
+"""The tracker's geometry: SE(3) exponential, exact contours, line fits, Gauss-Newton convergence, covariance."""
+
+import cv2
+import numpy as np
+import pytest
+import trimesh
+from scipy.linalg import expm
+
+from maris_vision.errors import MarisError
+from maris_vision.geometry import make_T, rotation_about_axis, se3_exp, skew
+from maris_vision.objects import load_object
+from maris_vision.paths import DEFAULT_RIG
+from maris_vision.perception.body import Body, projection
+from maris_vision.perception.modalities.region import EvidenceImage, RegionModality, RegionParams
+from maris_vision.perception.optimizer import Optimizer
+from maris_vision.perception.quality import UNCONSTRAINED_ROTATION_VAR, covariance_cam, silhouette_iou
+from maris_vision.rig import StereoRig
+
+RIG = StereoRig.load(DEFAULT_RIG)
+UNBIASED = RegionModality(RegionParams(edge_bias_px=0.0))  # the synthetic evidence has no network's edge bias
+PROJECTIONS = {"left": RIG.P1, "right": RIG.P2}
+
+
+@pytest.fixture(scope="module")
+def pipe() -> Body:
+    return Body(load_object("pipe_orange"))
+
+
+@pytest.fixture(scope="module")
+def amphora() -> Body:
+    return Body(load_object("amphora"))
+
+
+def _pose(distance: float = 1.4) -> np.ndarray:
+    R = rotation_about_axis([0.3, 1.0, 0.2], 1.2)
+    return make_T(R, [0.05, -0.03, distance])
+
+
+def _evidence(body: Body, T: np.ndarray) -> dict[str, EvidenceImage]:
+    """Probability images of the body's true silhouettes, softened as a network's output would be."""
+    out = {}
+    for side, P in PROJECTIONS.items():
+        # Drawn 8x finer and averaged down: pixel coverage without the rasteriser's half-pixel growth.
+        fine = np.diag([8.0, 8.0, 1.0]) @ P
+        fine[:2, 2] += 3.5  # pixel centres: u_fine = 8 u + 3.5
+        w, h = RIG.size
+        mask = cv2.resize(body.silhouette(T, fine, (8 * w, 8 * h)).astype(np.float32), (w, h), interpolation=cv2.INTER_AREA)
+        prob = 0.05 + 0.9 * cv2.GaussianBlur(mask, (0, 0), 1.0)
+        out[side] = EvidenceImage.of(prob, (0, 0, *RIG.size), None)
+    return out
+
+
+def test_se3_exp_matches_the_matrix_exponential():
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        xi = rng.normal(size=6)
+        twist = np.zeros((4, 4))
+        twist[:3, :3], twist[:3, 3] = skew(xi[:3]), xi[3:]
+        np.testing.assert_allclose(se3_exp(xi), expm(twist), atol=1e-10)
+    np.testing.assert_allclose(se3_exp(np.r_[1e-12, 0, 0, 1, 2, 3])[:3, 3], [1, 2, 3], atol=1e-9)
+
+
+def test_a_mesh_with_a_hole_is_refused(tmp_path):
+    box = trimesh.creation.box([0.1, 0.1, 0.1])
+    box.update_faces(np.arange(len(box.faces)) != 0)  # one face removed: not watertight
+    path = tmp_path / "open_box.obj"
+    box.export(path)
+    with pytest.raises(MarisError, match="not watertight"):
+        Body(load_object(path))
+
+
+def test_contour_points_lie_on_the_outline_with_outward_normals(amphora):
+    T = _pose()
+    contour = amphora.contour(T, RIG.P1, RIG.size)
+    assert len(contour.uv) > 50
+    sil = contour.silhouette
+    edge = cv2.morphologyEx(sil, cv2.MORPH_GRADIENT, np.ones((3, 3), np.uint8))
+    distance = cv2.distanceTransform(1 - edge, cv2.DIST_L2, 3)
+    u, v = np.round(contour.uv).astype(int).T
+    assert np.percentile(distance[v, u], 95) <= 1.5
+    out = np.round(contour.uv + 4 * contour.normals_uv).astype(int)
+    inside = np.round(contour.uv - 4 * contour.normals_uv).astype(int)
+    assert sil[out[:, 1], out[:, 0]].mean() < 0.05 and sil[inside[:, 1], inside[:, 0]].mean() > 0.95
+    np.testing.assert_allclose(projection(RIG.P1, contour.points_obj @ T[:3, :3].T + T[:3, 3]), contour.uv, atol=0.05)
+
+
+def test_line_fits_see_the_edge_beyond_a_shrunken_contour(pipe):
+    T = _pose()
+    evidence = _evidence(pipe, T)
+    further = T.copy()
+    further[:3, 3] *= 1.05  # 5 % further away: the projected outline shrinks, the true edge is outside it
+    contour = pipe.contour(further, RIG.P1, RIG.size)
+    _, lines = UNBIASED.equations(further, RIG.P1, contour, evidence["left"], 1.0)
+    assert np.median(lines.displacement) > 0.3
+
+
+@pytest.mark.parametrize("name", ["pipe_orange", "amphora"])
+def test_gauss_newton_converges_from_a_perturbed_pose(name):
+    body = Body(load_object(name))
+    T_true = _pose()
+    optimizer = Optimizer(body, PROJECTIONS, RIG.size, UNBIASED)
+    start = T_true @ se3_exp([0.04, -0.03, 0.02, 0.015, -0.01, 0.02])
+    refined = optimizer.refine(start, _evidence(body, T_true))
+    err_t = np.linalg.norm(refined.T_rect_obj[:3, 3] - T_true[:3, 3])
+    assert err_t < 0.006  # 0.4 % of the range: what the evidence's own rasterisation error allows
+    assert min(silhouette_iou(refined.contours[s].silhouette, _evidence(body, T_true)[s]) for s in PROJECTIONS) > 0.9
+
+
+def test_the_pipe_does_not_spin_about_its_axis(pipe):
+    """The spin is unobservable: the damped update leaves it where the prediction put it."""
+    T_true = _pose()
+    optimizer = Optimizer(pipe, PROJECTIONS, RIG.size, UNBIASED)
+    refined = optimizer.refine(T_true, _evidence(pipe, T_true))
+    spin = np.linalg.inv(T_true[:3, :3]) @ refined.T_rect_obj[:3, :3]
+    assert np.degrees(np.arccos(np.clip((np.trace(spin) - 1) / 2, -1, 1))) < 0.5
+
+
+def test_covariance_reports_the_unobservable_spin_as_unconstrained(pipe):
+    T_true = _pose()
+    refined = Optimizer(pipe, PROJECTIONS, RIG.size, UNBIASED).refine(T_true, _evidence(pipe, T_true))
+    cov = covariance_cam(refined.equations.H, T_true[:3, :3], 1.0, pipe.symmetry_axes)
+    axis_cam = T_true[:3, :3] @ pipe.symmetry_axes[0]
+    spin_var = axis_cam @ cov[3:, 3:] @ axis_cam
+    assert spin_var > 0.5 * UNCONSTRAINED_ROTATION_VAR
+    assert np.sqrt(np.max(np.linalg.eigvalsh(cov[:3, :3]))) < 0.01  # position is known to better than 1 cm

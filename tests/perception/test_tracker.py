@@ -1,0 +1,98 @@
+"""The tracker on real renders (the smoke dataset): lock from nothing, track, and survive bad input."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from maris_vision.datasets.bop import BopStereoDataset
+from maris_vision.datasets.evaluate import live_frame
+from maris_vision.perception.tracker import STATES, Tracker, TrackerConfig
+from maris_vision.robot import UVMSModel
+
+
+@pytest.fixture(scope="module")
+def smoke_dataset(smoke):
+    return BopStereoDataset(smoke, "test")
+
+
+@pytest.fixture(scope="module")
+def tracker(smoke_dataset):
+    first = next(smoke_dataset.frames(smoke_dataset.scenes()[0]))
+    return Tracker(smoke_dataset.rig(), smoke_dataset.model(first.gt["left"][0].obj_id), UVMSModel())
+
+
+def _run(tracker, samples):
+    tracker.reset()
+    return [(s, tracker.process(live_frame(s))) for s in samples]
+
+
+def test_locks_from_nothing_and_tracks_within_a_centimetre(tracker, smoke_dataset):
+    """The detection lands near the object (within 15 cm, turbid, 1.3 m) and the next frame locks within 1 cm."""
+    for scene in smoke_dataset.scenes():
+        results = _run(tracker, list(smoke_dataset.frames(scene)))
+        for n, (sample, estimate) in enumerate(results):
+            assert estimate.state == "tracking", estimate.reason
+            error = np.linalg.norm(estimate.T_cam_left_obj[:3, 3] - sample.gt["left"][0].T_cam_obj[:3, 3])
+            assert error < (0.15 if n == 0 else 0.01), f"scene {scene} frame {sample.im_id}: {1000 * error:.1f} mm"
+            assert 0.0 <= estimate.confidence <= 1.0
+            assert estimate.covariance.shape == (6, 6) and np.all(np.linalg.eigvalsh(estimate.covariance) > 0)
+        assert "detect" in results[0][1].timings_ms and "detect" not in results[-1][1].timings_ms
+        confidences = [estimate.confidence for _, estimate in results]
+        assert confidences[0] == 0.0  # a fresh detection is not trusted until it has held for a few frames
+
+
+def _bad(frame, **changes):
+    return dataclasses.replace(frame, **changes)
+
+
+@pytest.mark.parametrize(
+    "spoil, reason",
+    [
+        (lambda f: _bad(f, rgb={"left": f.rgb["left"]}), "right image is missing"),
+        (lambda f: _bad(f, rgb={"left": f.rgb["left"][:240], "right": f.rgb["right"]}), "left image must be"),
+        (lambda f: _bad(f, rgb={"left": f.rgb["left"].astype(np.float32), "right": f.rgb["right"]}), "left image must be"),
+        (lambda f: _bad(f, joint_angles=np.where(np.arange(len(f.joint_angles)) == 2, np.nan, f.joint_angles)), "non-finite"),
+        (lambda f: _bad(f, joint_angles=f.joint_angles + 10.0), "outside its limits"),
+        (lambda f: _bad(f, T_world_vehicle_nav=np.full((4, 4), np.nan)), "navigation pose"),
+        (lambda f: _bad(f, stamp_ns=0), "does not follow"),
+    ],
+)
+def test_bad_input_gives_lost_with_a_reason_and_never_a_confident_pose(tracker, smoke_dataset, spoil, reason):
+    samples = list(smoke_dataset.frames(smoke_dataset.scenes()[0]))
+    tracker.reset()
+    good = tracker.process(live_frame(samples[0]))
+    bad = tracker.process(spoil(live_frame(samples[1])))
+    assert bad.state == "lost" and bad.confidence == 0.0 and reason in bad.reason
+    after = tracker.process(live_frame(samples[2]))  # the bad frame left the tracker's state alone
+    assert good.state == after.state == "tracking"
+    assert after.state in STATES
+
+
+def test_without_the_arm_mask_it_still_runs(smoke_dataset):
+    first = next(smoke_dataset.frames(smoke_dataset.scenes()[0]))
+    bare = Tracker(smoke_dataset.rig(), smoke_dataset.model(first.gt["left"][0].obj_id), config=TrackerConfig(arm_mask=False))
+    assert bare.masker is None
+    assert bare.process(live_frame(first)).state in STATES
+
+
+def test_track_writes_a_video_of_both_images(smoke, tmp_path):
+    import cv2
+
+    from maris_vision.perception.track_video import track_scene
+
+    video = tmp_path / "scene0.mp4"
+    records = track_scene(smoke, 0, video)
+    capture = cv2.VideoCapture(str(video))
+    frames = int(capture.get(cv2.CAP_PROP_FRAME_COUNT))
+    ok, image = capture.read()
+    assert ok and frames == len(records) == 3 and image.shape == (480, 1280, 3)
+    assert all(r["state"] == "tracking" for r in records)
+
+
+def test_track_names_a_missing_scene(smoke, tmp_path):
+    from maris_vision.errors import MarisError
+    from maris_vision.perception.track_video import track_scene
+
+    with pytest.raises(MarisError, match="scene 99 not in the dataset"):
+        track_scene(smoke, 99, tmp_path / "x.mp4")
