@@ -18,6 +18,7 @@ import numpy as np
 from maris_vision.datasets.bop import BopStereoDataset
 from maris_vision.datasets.evaluate import evaluate, live_frame
 from maris_vision.datasets.generator import generate
+from maris_vision.datasets.metrics import FrameErrors
 from maris_vision.perception.tracker import Tracker
 
 WATERS = ("clear", "coastal", "turbid")
@@ -80,7 +81,7 @@ def segnet_section(dataset: Path) -> str:
 def _occluded_grasp_ready(frames_json: Path, water: str) -> tuple[float, int]:
     """Grasp-ready rate (and frame count) of the frames in `water` whose silhouette the arm covers by 10-50 %."""
     records = [r for r in json.loads(frames_json.read_text()) if r["water"] == water and 0.1 <= r["occlusion"] <= 0.5]
-    ready = sum(1 for r in records if r["errors"] and r["errors"]["grasp_ready"])
+    ready = sum(1 for r in records if r["errors"] and FrameErrors(**r["errors"]).grasp_ready)
     return (ready / len(records) if records else float("nan")), len(records)
 
 

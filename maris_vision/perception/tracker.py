@@ -123,17 +123,23 @@ class Tracker:
             log.warning("frame rejected: %s", problem)
             return self._estimate("lost", 0.0, timings, problem)
         self._last_stamp_ns = int(frame.stamp_ns)
-        rectified = {side: cv2.remap(np.ascontiguousarray(frame.rgb[side]), *self._maps[side], cv2.INTER_LINEAR) for side in SIDES}
-        clock.lap("rectify")
-        masks = self.masker.masks(frame.joint_names, frame.joint_angles) if self.masker else None
-        clock.lap("arm_mask")
         T_world_cam = np.asarray(frame.T_world_vehicle_nav, float) @ self.rig.T_vehicle_cam_left
         camera_motion = None if self._T_world_cam_prev is None else invert_T(T_world_cam) @ self._T_world_cam_prev
         self._T_world_cam_prev = T_world_cam
-        if self._T_rect_obj is None or self.state == "lost" or (self.evidence.needs_pose and self.state != "tracking"):
+        searching = self._T_rect_obj is None or self.state == "lost" or (self.evidence.needs_pose and self.state != "tracking")
+        if searching or camera_motion is None:
+            rectified = self._rectify(frame, None)
+            clock.lap("rectify")
+            masks = self.masker.masks(frame.joint_names, frame.joint_angles) if self.masker else None
+            clock.lap("arm_mask")
             return self._detect(rectified, masks, clock, timings)
-        assert camera_motion is not None
         T_pred = self._T_rect_cam @ camera_motion @ invert_T(self._T_rect_cam) @ self._T_rect_obj
+        # Only the region the evidence and the stereo strip need is rectified (histograms learn from
+        # a band around the silhouette, so they get the whole image).
+        rectified = self._rectify(frame, None if self.evidence.needs_pose else self._stereo_region(T_pred))
+        clock.lap("rectify")
+        masks = self.masker.masks(frame.joint_names, frame.joint_angles) if self.masker else None
+        clock.lap("arm_mask")
         evidence = self._evidence(rectified, masks, T_pred, self.evidence)
         clock.lap("evidence")
         left = evidence["left"]
@@ -143,6 +149,34 @@ class Tracker:
         refined = self.optimizer.refine(T_pred, evidence, disparity=disparity)
         clock.lap("refine")
         return self._judge(refined, evidence, rectified, masks, timings, fallback=T_pred)
+
+    def _rectify(self, frame: LiveFrame, region: tuple[int, int, int, int] | None) -> dict[str, NDArray[np.uint8]]:
+        """Both raw images undistorted and rectified, whole or only inside `region` (zeros elsewhere)."""
+        if region is None:
+            return {side: cv2.remap(np.ascontiguousarray(frame.rgb[side]), *self._maps[side], cv2.INTER_LINEAR) for side in SIDES}
+        x0, y0, x1, y1 = region
+        w, h = self.size
+        out = {}
+        for side in SIDES:
+            image = np.zeros((h, w, 3), np.uint8)
+            map1, map2 = (np.ascontiguousarray(m[y0:y1, x0:x1]) for m in self._maps[side])
+            image[y0:y1, x0:x1] = cv2.remap(np.ascontiguousarray(frame.rgb[side]), map1, map2, cv2.INTER_LINEAR)
+            out[side] = image
+        return out
+
+    def _stereo_region(self, T_rect_obj: NDArray[np.float64]) -> tuple[int, int, int, int]:
+        """The rectangle covering both cameras' ROIs and the stereo strip left of them."""
+        rois = [self._roi(T_rect_obj, P) for P in self.optimizer.projections.values()]
+        near, _ = self._depth_span(T_rect_obj)
+        fB = self.rig.P1[0, 0] * self.rig.baseline_m
+        x0 = max(0, min(r[0] for r in rois) - int(fB / near) - 16)
+        return x0, min(r[1] for r in rois), max(r[2] for r in rois), max(r[3] for r in rois)
+
+    def _depth_span(self, T_rect_obj: NDArray[np.float64]) -> tuple[float, float]:
+        """The nearest and farthest depth the body can have around this pose (its own span plus a margin)."""
+        z = (self.body.vertices @ T_rect_obj[:3, :3].T + T_rect_obj[:3, 3])[:, 2]
+        margin = 0.1 + 0.05 * float(np.max(z))
+        return max(float(np.min(z)) - margin, 0.1), float(np.max(z)) + margin
 
     def _detect(self, rectified, masks, clock: _Clock, timings: dict[str, float]) -> PoseEstimate:
         """Search the whole frame; on success the estimate is judged like a tracked one."""
@@ -193,10 +227,8 @@ class Tracker:
 
     def _disparity(self, rectified, masks, roi: tuple[int, int, int, int], T_rect_obj) -> DisparityImage:
         """Stereo disparity of the left ROI, searched only over the disparities the body's depth span allows."""
-        z = (self.body.vertices @ T_rect_obj[:3, :3].T + T_rect_obj[:3, 3])[:, 2]
         fB = self.rig.P1[0, 0] * self.rig.baseline_m
-        margin = 0.1 + 0.05 * float(np.max(z))
-        near, far = max(float(np.min(z)) - margin, 0.1), float(np.max(z)) + margin
+        near, far = self._depth_span(T_rect_obj)
         x_lo = max(0, roi[0] - int(fB / near) - 16)
         grey = {side: cv2.cvtColor(rectified[side][roi[1] : roi[3], x_lo : roi[2]], cv2.COLOR_RGB2GRAY) for side in SIDES}
         local = self.stereo.compute(grey["left"], grey["right"], (roi[0] - x_lo, 0, roi[2] - x_lo, roi[3] - roi[1]), (fB / far, fB / near))

@@ -96,3 +96,13 @@ def test_track_names_a_missing_scene(smoke, tmp_path):
 
     with pytest.raises(MarisError, match="scene 99 not in the dataset"):
         track_scene(smoke, 99, tmp_path / "x.mp4")
+
+
+def test_rectifying_a_region_matches_the_whole_image_there(tracker, smoke_dataset):
+    frame = live_frame(next(smoke_dataset.frames(smoke_dataset.scenes()[0])))
+    whole = tracker._rectify(frame, None)
+    x0, y0, x1, y1 = 100, 50, 420, 300
+    part = tracker._rectify(frame, (x0, y0, x1, y1))
+    for side in ("left", "right"):
+        np.testing.assert_array_equal(part[side][y0:y1, x0:x1], whole[side][y0:y1, x0:x1])
+        assert not part[side][:y0].any()
