@@ -34,6 +34,7 @@ ACCEPTANCE = (
 )
 VARIANTS = {  # label -> tracker switches
     "tracker": {},
+    "network only (no colour histograms)": {"fuse_histograms": False},
     "--no-arm-mask": {"arm_mask": False},
     "--no-segnet": {"segnet": False},
     "--no-depth": {"depth": False},

@@ -102,3 +102,30 @@ class HistogramEvidence(Evidence):
     def _bin_index(self, rgb: NDArray[np.uint8]) -> NDArray[np.int64]:
         q = (rgb >> self._shift).astype(np.int64)
         return (q[..., 0] * self.bins + q[..., 1]) * self.bins + q[..., 2]
+
+
+class FusedEvidence(Evidence):
+    """The network and the colour histograms as independent votes: their log-odds add (naive Bayes, prior 0.5).
+
+    The network finds the object anywhere and knows what an arm looks like; the histograms, learned
+    from this object in this water over the last frames, place its edges at full resolution. Before
+    the histograms have seen an estimate their vote is 0.5 and the network decides alone.
+    """
+
+    def __init__(self, segnet: SegnetEvidence, histograms: HistogramEvidence | None = None, clip: float = 0.02):
+        self.segnet, self.histograms, self.clip = segnet, histograms or HistogramEvidence(), clip
+
+    def probability(self, side: str, rgb: NDArray[np.uint8], roi: Roi | None = None) -> NDArray[np.float32]:
+        """sigmoid(logit(p_network) + logit(p_histograms))."""
+        a = np.clip(self.segnet.probability(side, rgb, roi), self.clip, 1 - self.clip)
+        b = np.clip(self.histograms.probability(side, rgb, roi), self.clip, 1 - self.clip)
+        odds = (a / (1 - a)) * (b / (1 - b))
+        return (odds / (1 + odds)).astype(np.float32)
+
+    def update(self, side: str, rgb: NDArray[np.uint8], silhouette: NDArray[np.uint8], excluded: NDArray[np.bool_] | None) -> None:
+        """The histograms learn; the network does not."""
+        self.histograms.update(side, rgb, silhouette, excluded)
+
+    def reset(self) -> None:
+        """Forget the histograms."""
+        self.histograms.reset()

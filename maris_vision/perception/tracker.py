@@ -27,7 +27,7 @@ from maris_vision.objects import ObjectModel
 from maris_vision.perception.arm_mask import ArmMasker
 from maris_vision.perception.body import Body, projection
 from maris_vision.perception.detector import Detector
-from maris_vision.perception.evidence import Evidence, HistogramEvidence, SegnetEvidence
+from maris_vision.perception.evidence import Evidence, FusedEvidence, HistogramEvidence, SegnetEvidence
 from maris_vision.perception.frame import LiveFrame
 from maris_vision.perception.modalities.depth import DepthModality
 from maris_vision.perception.modalities.region import EvidenceImage
@@ -49,6 +49,7 @@ class TrackerConfig:
 
     arm_mask: bool = True
     segnet: bool = True  # False: colour histograms track (the network still initialises)
+    fuse_histograms: bool = True  # the network's vote and colour histograms' combined
     preprocess: bool = False  # lighting-robust preprocessing of the ROI before the evidence
     depth: bool = True  # stereo depth on the ROI joins the region modality
     roi_growth: float = 0.25  # ROI = predicted silhouette box grown by this share of its size...
@@ -87,7 +88,7 @@ class Tracker:
         self._T_rect_cam = make_T(rig.R1, np.zeros(3))
         self.masker = ArmMasker(rig, self.robot) if config.arm_mask else None
         segnet = SegnetEvidence(weights)
-        self.evidence: Evidence = segnet if config.segnet else HistogramEvidence()
+        self.evidence: Evidence = (FusedEvidence(segnet) if config.fuse_histograms else segnet) if config.segnet else HistogramEvidence()
         self.preprocessor = Preprocessor() if config.preprocess else None
         depth = DepthModality(self.body, rig.P1, rig.baseline_m) if config.depth else None
         self.stereo = RoiStereo()

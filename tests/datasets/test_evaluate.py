@@ -48,3 +48,20 @@ def test_bad_method_and_missing_inputs(smoke, tmp_path):
         evaluate(tmp_path / "nothing", tmp_path / "y")
     with pytest.raises(MarisError, match="report.json"):
         compare(tmp_path, tmp_path)
+
+
+def test_the_tracker_is_the_default_method_and_takes_switches(smoke, tmp_path):
+    summary = evaluate(smoke, tmp_path / "tracker", switches={"arm_mask": False})
+    assert summary["method"] == "tracker --no-arm-mask"
+    overall = summary["overall"]
+    assert overall["frames"] == 6 and overall["estimated_fraction"] == 1.0
+    assert 0.0 <= overall["locked_within_5_frames"] <= 1.0 and 0.0 <= overall["confident_wrong_frames"] <= 1.0
+
+
+def test_switches_are_refused_where_they_mean_nothing():
+    from maris_vision.datasets.methods import make_method
+
+    with pytest.raises(MarisError, match="no switches"):
+        make_method("icp-baseline", {"segnet": False})
+    with pytest.raises(MarisError, match="unknown tracker switch"):
+        make_method("tracker", {"colour": False})

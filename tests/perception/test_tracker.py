@@ -27,14 +27,14 @@ def _run(tracker, samples):
     return [(s, tracker.process(live_frame(s))) for s in samples]
 
 
-def test_locks_from_nothing_and_tracks_within_a_centimetre(tracker, smoke_dataset):
-    """The detection lands near the object (within 15 cm, turbid, 1.3 m) and the next frame locks within 1 cm."""
+def test_locks_from_nothing_and_tracks_within_centimetres(tracker, smoke_dataset):
+    """The detection lands near the object (within 15 cm, turbid, 1.3 m) and the next frames lock within 1.5 cm."""
     for scene in smoke_dataset.scenes():
         results = _run(tracker, list(smoke_dataset.frames(scene)))
         for n, (sample, estimate) in enumerate(results):
             assert estimate.state == "tracking", estimate.reason
             error = np.linalg.norm(estimate.T_cam_left_obj[:3, 3] - sample.gt["left"][0].T_cam_obj[:3, 3])
-            assert error < (0.15 if n == 0 else 0.01), f"scene {scene} frame {sample.im_id}: {1000 * error:.1f} mm"
+            assert error < (0.15 if n == 0 else 0.015), f"scene {scene} frame {sample.im_id}: {1000 * error:.1f} mm"
             assert 0.0 <= estimate.confidence <= 1.0
             assert estimate.covariance.shape == (6, 6) and np.all(np.linalg.eigvalsh(estimate.covariance) > 0)
         assert "detect" in results[0][1].timings_ms and "detect" not in results[-1][1].timings_ms

@@ -64,7 +64,6 @@ class LineFit:
     index: NDArray[np.int64]  # contour points with a usable line
     displacement: NDArray[np.float64]
     variance: NDArray[np.float64]
-    contrast: NDArray[np.float64]  # mean p inside minus mean p outside, at the fitted edge
 
 
 class RegionModality:
@@ -95,7 +94,7 @@ class RegionModality:
         d = self._steps[self._offsets] * step_px
         mean = posterior @ d
         variance = posterior @ d**2 - mean**2 + p.variance_floor_px2
-        return LineFit(np.flatnonzero(usable), mean - p.edge_bias_px, variance, _contrast(prob, posterior, self._offsets))
+        return LineFit(np.flatnonzero(usable), mean - p.edge_bias_px, variance)
 
     def equations(
         self, T_rect_obj: NDArray[np.float64], P: NDArray[np.float64], contour: Contour, evidence: EvidenceImage, step_px: float
@@ -114,11 +113,3 @@ class RegionModality:
         J = twist_rows(contour.points_obj[i], grad @ R)
         return NormalEquations.from_rows(J, lines.displacement, 1.0 / lines.variance), lines
 
-
-def _contrast(prob: NDArray[np.float64], posterior: NDArray[np.float64], offsets: NDArray[np.int64]) -> NDArray[np.float64]:
-    """Per line, mean probability of the 3 samples inside the most likely edge minus the 3 outside it."""
-    best = offsets[np.argmax(posterior, axis=1)]
-    rows = np.arange(len(prob))[:, None]
-    inside = prob[rows, best[:, None] + np.array([-3, -2, -1])].mean(axis=1)
-    outside = prob[rows, best[:, None] + np.array([0, 1, 2])].mean(axis=1)
-    return inside - outside
