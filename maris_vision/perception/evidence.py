@@ -76,16 +76,23 @@ class HistogramEvidence(Evidence):
         return posterior[self._bin_index(rgb[y0:y1, x0:x1])]
 
     def update(self, side: str, rgb: NDArray[np.uint8], silhouette: NDArray[np.uint8], excluded: NDArray[np.bool_] | None) -> None:
-        """Foreground from inside the silhouette, background from a band around it."""
-        kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * self.band_px + 1,) * 2)
-        band = cv2.dilate(silhouette, kernel).astype(bool) & ~silhouette.astype(bool)
-        inside = silhouette.astype(bool)
+        """Foreground from inside the silhouette, background from a band around it (both within its box)."""
+        ys, xs = np.nonzero(silhouette)
+        if len(ys) < 50:
+            return
+        h, w = silhouette.shape
+        b = self.band_px
+        y0, y1, x0, x1 = max(0, ys.min() - b), min(h, ys.max() + b + 1), max(0, xs.min() - b), min(w, xs.max() + b + 1)
+        sil = silhouette[y0:y1, x0:x1]
+        kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * b + 1,) * 2)
+        band = cv2.dilate(sil, kernel).astype(bool) & ~sil.astype(bool)
+        inside = sil.astype(bool)
         if excluded is not None:
-            band &= ~excluded
-            inside &= ~excluded
+            band &= ~excluded[y0:y1, x0:x1]
+            inside &= ~excluded[y0:y1, x0:x1]
         if inside.sum() < 50 or band.sum() < 50:
             return
-        index = self._bin_index(rgb)
+        index = self._bin_index(rgb[y0:y1, x0:x1])
         n = self.bins**3
         fg = np.bincount(index[inside], minlength=n).astype(np.float32) + 1.0
         bg = np.bincount(index[band], minlength=n).astype(np.float32) + 1.0

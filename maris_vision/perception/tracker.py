@@ -50,7 +50,7 @@ class TrackerConfig:
     arm_mask: bool = True
     segnet: bool = True  # False: colour histograms track (the network still initialises)
     fuse_histograms: bool = True  # the network's vote and colour histograms' combined
-    preprocess: bool = False  # lighting-robust preprocessing of the ROI before the evidence
+    preprocess: bool = False  # backscatter removal, white balance, CLAHE on the ROI: off, it measured worse (docs/benchmarks.md)
     depth: bool = True  # stereo depth on the ROI joins the region modality
     roi_growth: float = 0.25  # ROI = predicted silhouette box grown by this share of its size...
     roi_pad_px: int = 12  # ...plus this many pixels
@@ -149,7 +149,9 @@ class Tracker:
         clock.lap("stereo")
         refined = self.optimizer.refine(T_pred, evidence, disparity=disparity)
         clock.lap("refine")
-        return self._judge(refined, evidence, rectified, masks, timings, fallback=T_pred)
+        estimate = self._judge(refined, evidence, rectified, masks, timings, fallback=T_pred)
+        clock.lap("judge")
+        return self._with_total(estimate)
 
     def _rectify(self, frame: LiveFrame, region: tuple[int, int, int, int] | None) -> dict[str, NDArray[np.uint8]]:
         """Both raw images undistorted and rectified, whole or only inside `region` (zeros elsewhere)."""
@@ -188,7 +190,9 @@ class Tracker:
         refined, _ = found
         evidence = self._evidence(rectified, masks, refined.T_rect_obj, self.detector.evidence)
         clock.lap("evidence")
-        return self._judge(refined, evidence, rectified, masks, timings, fallback=None)
+        estimate = self._judge(refined, evidence, rectified, masks, timings, fallback=None)
+        clock.lap("judge")
+        return self._with_total(estimate)
 
     def _judge(self, refined: Refinement, evidence, rectified, masks, timings, fallback) -> PoseEstimate:
         """Accept or reject the refined pose by its silhouette IoU in both cameras; set state and confidence."""
@@ -253,6 +257,11 @@ class Tracker:
         if x1 - x0 < 8 or y1 - y0 < 8:
             return 0, 0, w, h
         return int(x0), int(y0), int(x1), int(y1)
+
+    def _with_total(self, estimate: PoseEstimate) -> PoseEstimate:
+        """The estimate with its timings' total redone after the last lap (the quality check and learning)."""
+        estimate.timings_ms["total"] = sum(v for k, v in estimate.timings_ms.items() if k != "total")
+        return estimate
 
     def _estimate(self, state: str, confidence: float, timings: dict[str, float], reason: str = "") -> PoseEstimate:
         T = None if self._T_rect_obj is None else invert_T(self._T_rect_cam) @ self._T_rect_obj
