@@ -100,8 +100,7 @@ def matrix_from_quat_wxyz(q_wxyz: ArrayLike) -> NDArray[np.float64]:
 def rotation_about_axis(axis: ArrayLike, angle: float) -> NDArray[np.float64]:
     """Rotation matrix of `angle` radians about a (not necessarily unit) axis (Rodrigues)."""
     k = np.asarray(axis, dtype=float)
-    k = k / np.linalg.norm(k)
-    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    K = skew(k / np.linalg.norm(k))
     return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * (K @ K)
 
 

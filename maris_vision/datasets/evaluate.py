@@ -88,7 +88,7 @@ def run_method(
     scenes: list[int] | None = None,
 ) -> tuple[list[FrameRecord], dict]:  # fmt: skip
     """Run a method over every finished scene (or `scenes`); returns the frame records and the dataset's context."""
-    split = _one_split(dataset_dir)
+    split = one_split(dataset_dir)
     dataset = BopStereoDataset(dataset_dir, split)
     rig = dataset.rig()
     models = {obj_id: dataset.model(obj_id) for obj_id in dataset.models_info()}
@@ -112,7 +112,8 @@ def run_method(
     return records, {"split": split, "rig": rig, "models": models}
 
 
-def _one_split(dataset_dir: Path) -> str:
+def one_split(dataset_dir: Path) -> str:
+    """The name of a dataset directory's only split (MarisError when it is missing or has several)."""
     if not Path(dataset_dir).is_dir():
         raise MarisError("dataset directory not found", dataset_dir)
     found = splits(Path(dataset_dir))

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from maris_vision.geometry import rotation_angle
 from maris_vision.perception.modalities.region import EvidenceImage
 
 # Variances reported for directions the data do not constrain at all (a symmetric object's spin):
@@ -43,9 +44,8 @@ def stability(T_predicted: NDArray[np.float64], T_refined: NDArray[np.float64],
     from its prediction; a large correction means the estimate is still settling or jumping between
     fits that explain the outline equally well (depth against tilt, far away).
     """
-    delta = np.linalg.inv(T_predicted) @ T_refined
     moved = float(np.linalg.norm(T_refined[:3, 3] - T_predicted[:3, 3]))
-    turned = float(np.degrees(np.arccos(np.clip((np.trace(delta[:3, :3]) - 1) / 2, -1.0, 1.0))))
+    turned = float(np.degrees(rotation_angle(T_predicted[:3, :3].T @ T_refined[:3, :3])))
     scores = [1.0 - (value - lo) / (hi - lo) for value, (lo, hi) in ((moved, translation_m), (turned, rotation_deg))]
     return float(np.clip(min(scores), 0.0, 1.0))
 

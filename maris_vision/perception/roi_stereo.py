@@ -81,14 +81,22 @@ class RoiStereo:
         # crop is padded the same way, since SGBM leaves the first numDisparities columns empty.
         pad = d_min + span + p.block_size
         xs = max(0, x0 - pad)
-        sgbm = cv2.StereoSGBM.create(
-            minDisparity=d_min, numDisparities=span, blockSize=p.block_size,
-            P1=8 * p.block_size**2, P2=32 * p.block_size**2, disp12MaxDiff=1,
-            uniquenessRatio=p.uniqueness_ratio, speckleWindowSize=p.speckle_window, speckleRange=p.speckle_range,
-        )  # fmt: skip
+        sgbm = semi_global_matcher(d_min, span, p.block_size, p.uniqueness_ratio, p.speckle_window, p.speckle_range)
         # Zero columns make up what the image border cuts off of the strip, so SGBM always has its range.
         fill = ((0, 0), (pad - (x0 - xs), 0))
         disp16 = sgbm.compute(np.pad(left[y0:y1, xs:x1], fill), np.pad(right[y0:y1, xs:x1], fill))[:, pad:]
         disparity = disp16.astype(np.float32) / 16.0
         disparity[disp16 < 16 * d_min] = np.nan  # SGBM marks invalid pixels with minDisparity - 1
         return DisparityImage(disparity, x0, y0)
+
+
+def semi_global_matcher(
+    min_disparity: int, num_disparities: int, block_size: int, uniqueness_ratio: int, speckle_window: int, speckle_range: int
+) -> cv2.StereoSGBM:  # fmt: skip
+    """OpenCV's semi-global matcher for single-channel images, smoothness P1/P2 = 8/32 * block^2."""
+    return cv2.StereoSGBM.create(
+        minDisparity=min_disparity, numDisparities=num_disparities, blockSize=block_size,
+        P1=8 * block_size**2, P2=32 * block_size**2, disp12MaxDiff=1,
+        uniquenessRatio=uniqueness_ratio, speckleWindowSize=speckle_window, speckleRange=speckle_range,
+        mode=cv2.STEREO_SGBM_MODE_SGBM,
+    )  # fmt: skip

@@ -17,8 +17,7 @@ from numpy.typing import NDArray
 from tqdm import tqdm
 
 from maris_vision.datasets.bop import BopStereoDataset
-from maris_vision.datasets.evaluate import live_frame
-from maris_vision.datasets.check import splits
+from maris_vision.datasets.evaluate import live_frame, one_split
 from maris_vision.errors import MarisError
 from maris_vision.geometry import make_T
 from maris_vision.perception.tracker import Tracker, TrackerConfig
@@ -30,12 +29,7 @@ log = logging.getLogger(__name__)
 def track_scene(dataset_dir: str | Path, scene: int, video: str | Path, config: TrackerConfig = TrackerConfig()) -> list[dict]:
     """Track scene `scene` of a dataset, write the MP4 `video`, return one summary dict per frame."""
     dataset_dir = Path(dataset_dir)
-    if not dataset_dir.is_dir():
-        raise MarisError("dataset directory not found", dataset_dir)
-    found = splits(dataset_dir)
-    if len(found) != 1:
-        raise MarisError(f"expected one split folder, found {found}", dataset_dir)
-    dataset = BopStereoDataset(dataset_dir, found[0])
+    dataset = BopStereoDataset(dataset_dir, one_split(dataset_dir))
     if scene not in dataset.scenes():
         raise MarisError(f"scene {scene} not in the dataset (scenes {dataset.scenes()})", dataset_dir)
     rig = dataset.rig()

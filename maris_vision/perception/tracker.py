@@ -27,7 +27,7 @@ from maris_vision.objects import ObjectModel
 from maris_vision.perception.arm_mask import ArmMasker
 from maris_vision.perception.body import Body, projection
 from maris_vision.perception.detector import Detector
-from maris_vision.perception.evidence import Evidence, FusedEvidence, HistogramEvidence, SegnetEvidence
+from maris_vision.perception.evidence import Evidence, FusedEvidence, HistogramEvidence, Roi, SegnetEvidence
 from maris_vision.perception.frame import LiveFrame
 from maris_vision.perception.modalities.depth import DepthModality
 from maris_vision.perception.modalities.region import EvidenceImage
@@ -86,6 +86,7 @@ class Tracker:
         self.size = rig.size
         self._maps = {side: rig.rectification_maps(side, cv2.CV_16SC2) for side in SIDES}
         self._T_rect_cam = make_T(rig.R1, np.zeros(3))
+        self._fB = float(rig.P1[0, 0]) * rig.baseline_m  # focal length x baseline: disparity = fB / depth
         self.masker = ArmMasker(rig, self.robot) if config.arm_mask else None
         segnet = SegnetEvidence(weights)
         self.evidence: Evidence = (FusedEvidence(segnet) if config.fuse_histograms else segnet) if config.segnet else HistogramEvidence()
@@ -137,15 +138,14 @@ class Tracker:
         T_pred = self._T_rect_cam @ camera_motion @ invert_T(self._T_rect_cam) @ self._T_rect_obj
         # Only the region the evidence and the stereo strip need is rectified (histograms learn from
         # a band around the silhouette, so they get the whole image).
-        rectified = self._rectify(frame, None if self.evidence.needs_pose else self._stereo_region(T_pred))
+        rois, span = self._rois(T_pred), self._depth_span(T_pred)
+        rectified = self._rectify(frame, None if self.evidence.needs_pose else self._stereo_region(rois, span[0]))
         clock.lap("rectify")
         masks = self.masker.masks(frame.joint_names, frame.joint_angles) if self.masker else None
         clock.lap("arm_mask")
-        evidence = self._evidence(rectified, masks, T_pred, self.evidence)
+        evidence = self._evidence(rectified, masks, rois, self.evidence)
         clock.lap("evidence")
-        left = evidence["left"]
-        roi = (left.x0, left.y0, left.x0 + left.probability.shape[1], left.y0 + left.probability.shape[0])
-        disparity = self._disparity(rectified, masks, roi, T_pred) if self.config.depth else None
+        disparity = self._disparity(rectified, masks, rois["left"], span) if self.config.depth else None
         clock.lap("stereo")
         refined = self.optimizer.refine(T_pred, evidence, disparity=disparity)
         clock.lap("refine")
@@ -167,13 +167,14 @@ class Tracker:
             out[side] = image
         return out
 
-    def _stereo_region(self, T_rect_obj: NDArray[np.float64]) -> tuple[int, int, int, int]:
+    def _stereo_region(self, rois: dict[str, Roi], near: float) -> Roi:
         """The rectangle covering both cameras' ROIs and the stereo strip left of them."""
-        rois = [self._roi(T_rect_obj, P) for P in self.optimizer.projections.values()]
-        near, _ = self._depth_span(T_rect_obj)
-        fB = self.rig.P1[0, 0] * self.rig.baseline_m
-        x0 = max(0, min(r[0] for r in rois) - int(fB / near) - 16)
-        return x0, min(r[1] for r in rois), max(r[2] for r in rois), max(r[3] for r in rois)
+        boxes = rois.values()
+        return self._strip_start(min(r[0] for r in boxes), near), min(r[1] for r in boxes), max(r[2] for r in boxes), max(r[3] for r in boxes)
+
+    def _strip_start(self, x0: int, near: float) -> int:
+        """The first column the stereo strip of a ROI starting at x0 needs: the largest disparity (depth `near`) further left."""
+        return max(0, x0 - int(self._fB / near) - 16)
 
     def _depth_span(self, T_rect_obj: NDArray[np.float64]) -> tuple[float, float]:
         """The nearest and farthest depth the body can have around this pose (its own span plus a margin)."""
@@ -188,7 +189,7 @@ class Tracker:
         if found is None:
             return self._estimate(self.state, 0.0, timings, "object not found in both images")
         refined, _ = found
-        evidence = self._evidence(rectified, masks, refined.T_rect_obj, self.detector.evidence)
+        evidence = self._evidence(rectified, masks, self._rois(refined.T_rect_obj), self.detector.evidence)
         clock.lap("evidence")
         estimate = self._judge(refined, evidence, rectified, masks, timings, fallback=None)
         clock.lap("judge")
@@ -216,11 +217,10 @@ class Tracker:
             self.state = "lost"
         return self._estimate(self.state, 0.0, timings, f"silhouette IoU {iou:.2f} too low")
 
-    def _evidence(self, rectified, masks, T_rect_obj, provider: Evidence) -> dict[str, EvidenceImage]:
-        """Object probability of each camera's ROI around the pose's projected box, arm pixels masked."""
+    def _evidence(self, rectified, masks, rois: dict[str, Roi], provider: Evidence) -> dict[str, EvidenceImage]:
+        """Object probability of each camera's ROI, arm pixels masked."""
         out = {}
-        for side, P in self.optimizer.projections.items():
-            roi = self._roi(T_rect_obj, P)
+        for side, roi in rois.items():
             image = rectified[side]
             if self.preprocessor is not None:
                 image = image.copy()
@@ -230,11 +230,11 @@ class Tracker:
             out[side] = EvidenceImage.of(prob, roi, None if masks is None else masks[side])
         return out
 
-    def _disparity(self, rectified, masks, roi: tuple[int, int, int, int], T_rect_obj) -> DisparityImage:
+    def _disparity(self, rectified, masks, roi: Roi, span: tuple[float, float]) -> DisparityImage:
         """Stereo disparity of the left ROI, searched only over the disparities the body's depth span allows."""
-        fB = self.rig.P1[0, 0] * self.rig.baseline_m
-        near, far = self._depth_span(T_rect_obj)
-        x_lo = max(0, roi[0] - int(fB / near) - 16)
+        fB = self._fB
+        near, far = span
+        x_lo = self._strip_start(roi[0], near)
         grey = {side: cv2.cvtColor(rectified[side][roi[1] : roi[3], x_lo : roi[2]], cv2.COLOR_RGB2GRAY) for side in SIDES}
         local = self.stereo.compute(grey["left"], grey["right"], (roi[0] - x_lo, 0, roi[2] - x_lo, roi[3] - roi[1]), (fB / far, fB / near))
         disparity = local.disparity
@@ -242,7 +242,11 @@ class Tracker:
             disparity = np.where(masks["left"][roi[1] : roi[3], roi[0] : roi[2]], np.nan, disparity)
         return DisparityImage(disparity, roi[0], roi[1])
 
-    def _roi(self, T_rect_obj: NDArray[np.float64], P: NDArray[np.float64]) -> tuple[int, int, int, int]:
+    def _rois(self, T_rect_obj: NDArray[np.float64]) -> dict[str, Roi]:
+        """Each camera's ROI around the pose."""
+        return {side: self._roi(T_rect_obj, P) for side, P in self.optimizer.projections.items()}
+
+    def _roi(self, T_rect_obj: NDArray[np.float64], P: NDArray[np.float64]) -> Roi:
         """The projected bounding box of the model's vertices, grown, clipped to the image."""
         X = self.body.vertices @ T_rect_obj[:3, :3].T + T_rect_obj[:3, 3]
         X = X[X[:, 2] > 0.05]

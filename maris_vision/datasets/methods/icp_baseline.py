@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 from maris_vision.datasets.methods.base import Estimate, LiveFrame, Method
 from maris_vision.geometry import invert_T, transform_points
 from maris_vision.objects import ObjectModel
+from maris_vision.perception.roi_stereo import semi_global_matcher
 from maris_vision.rig import StereoRig
 
 # Open3D's ICP error terms by name; point-to-plane is the baseline's.
@@ -170,13 +171,8 @@ def rectification_maps(rig: StereoRig) -> dict[str, tuple[NDArray, NDArray]]:
 
 
 def make_sgbm(p: IcpParams) -> cv2.StereoSGBM:
-    """The OpenCV semi-global matcher for single-channel images (P1/P2 = 8/32 * block^2)."""
-    return cv2.StereoSGBM.create(
-        minDisparity=0, numDisparities=p.num_disparities, blockSize=p.block_size,
-        P1=8 * p.block_size**2, P2=32 * p.block_size**2, disp12MaxDiff=1,
-        uniquenessRatio=p.uniqueness_ratio, speckleWindowSize=p.speckle_window, speckleRange=p.speckle_range,
-        mode=cv2.STEREO_SGBM_MODE_SGBM,
-    )  # fmt: skip
+    """The baseline's semi-global matcher over the full disparity range."""
+    return semi_global_matcher(0, p.num_disparities, p.block_size, p.uniqueness_ratio, p.speckle_window, p.speckle_range)
 
 
 def rectify_gray(rgb: NDArray[np.uint8], map1: NDArray, map2: NDArray) -> NDArray[np.uint8]:
