@@ -24,6 +24,7 @@ import cv2
 import mujoco
 import numpy as np
 
+from maris_vision.bench_service import service_section, service_soak_section
 from maris_vision.calib.underwater import calibrate_underwater
 from maris_vision.errors import MarisError
 from maris_vision.datasets.check import check_dataset
@@ -321,7 +322,7 @@ def arm_mask_section(repeats: int = 300) -> str:
     )
 
 
-SECTIONS = ("dataset", "tracker", "rendering", "calibration", "arm_mask")
+SECTIONS = ("dataset", "tracker", "rendering", "calibration", "arm_mask", "service", "service_soak")
 
 
 def run(out: Path, frames: int = 40, only: tuple[str, ...] = SECTIONS) -> None:
@@ -341,4 +342,8 @@ def run(out: Path, frames: int = 40, only: tuple[str, ...] = SECTIONS) -> None:
         write_section(out, "calibration", calibration_section())
     if "arm_mask" in only:
         write_section(out, "arm_mask", arm_mask_section())
+    if "service" in only:
+        write_section(out, "service", service_section(machine_description()))
+    if "service_soak" in only:
+        write_section(out, "service_soak", service_soak_section(machine_description()))
     log.info("wrote %s", out)

@@ -125,6 +125,55 @@ def seed_type(text: str) -> int:
     return seed
 
 
+def _serve(args: argparse.Namespace) -> None:
+    from maris_vision.service.config import load_config
+    from maris_vision.service.recorder import Recorder
+    from maris_vision.service.server import ready_line, serve
+    from maris_vision.service.sources import ReplaySource, make_source
+
+    source = None if args.source is None else make_source(args.source, rate_hz=args.rate, loop=args.loop, encoding=args.encoding)
+    rig = str(source.rig_path.resolve()) if isinstance(source, ReplaySource) else None  # replayed images come with their own cameras
+    config = load_config(args.config, bind=args.bind, keys=None if args.keys is None else str(args.keys.resolve()), rig=rig)
+    recorder = None
+    if args.record or args.foxglove is not None:
+        from maris_vision.rig import StereoRig
+
+        recorder = Recorder(StereoRig.load(config.rig), args.record, args.foxglove)
+    serve(config, source=source, recorder=recorder, on_ready=lambda service: print(ready_line(service), flush=True))
+
+
+def _listen(args: argparse.Namespace) -> None:
+    import zmq
+
+    from maris_vision.service import protocol
+    from maris_vision.service.client import PoseSubscriber
+    from maris_vision.service.config import load_config
+    from maris_vision.service.listen import listen
+    from maris_vision.service.security import ClientCurve
+
+    config = load_config(args.config)
+    curve = None if args.server_key is None else ClientCurve.load(args.server_key, args.client_key)
+    topics = (protocol.TOPIC_POSE, protocol.TOPIC_HEARTBEAT, protocol.TOPIC_REJECTED)
+    context = zmq.Context()
+    subscriber = PoseSubscriber(context, f"tcp://{args.host}:{args.port or config.ports.poses}", curve, topics)
+    try:
+        seen = listen(subscriber, count=args.count, duration_s=args.duration)
+    except KeyboardInterrupt:
+        seen = None
+    finally:
+        subscriber.socket.close(linger=0)
+        context.term()
+    if seen == 0:
+        raise MarisError(f"no pose received from {args.host}:{args.port or config.ports.poses}")
+
+
+def _keys(args: argparse.Namespace) -> None:
+    from maris_vision.service.security import generate_keys
+
+    for path in generate_keys(args.out):
+        print(path)
+
+
 def _add_switches(parser: argparse.ArgumentParser) -> None:
     """The tracker's ablation switches."""
     parser.add_argument("--no-arm-mask", action="store_true", help="tracker ablation: do not mask the arm")
@@ -198,10 +247,37 @@ def build_parser() -> argparse.ArgumentParser:
     _add_switches(track)
     track.set_defaults(func=_track)
 
+    serve = sub.add_parser("serve", help="run the tracker as a pose service over ZeroMQ (docs/protocol.md)")
+    serve.add_argument("--config", type=Path, help="service config (default: service/default.yaml)")
+    serve.add_argument("--source", help="built-in frames: replay:DATASET_DIR[:SCENE] or sim[:SPEC] (default: clients only)")
+    serve.add_argument("--rate", type=float, help="source frame rate in Hz (default: its camera rate)")
+    serve.add_argument("--loop", action="store_true", help="repeat the source's frames forever")
+    serve.add_argument("--encoding", choices=("rgb8", "png", "jpeg"), default="rgb8", help="how the source encodes its images")
+    serve.add_argument("--bind", help="address to bind (default: the config's, 127.0.0.1); off loopback needs --keys")
+    serve.add_argument("--keys", type=Path, help="directory from `maris keys generate` (enables CurveZMQ)")
+    serve.add_argument("--record", type=Path, metavar="FILE.mcap", help="record images, masks, poses and status to MCAP")
+    serve.add_argument("--foxglove", type=int, nargs="?", const=8765, metavar="PORT", help="Foxglove WebSocket bridge (default port 8765)")
+    serve.set_defaults(func=_serve)
+
+    listening = sub.add_parser("listen", help="print the poses a running service publishes, and their rate")
+    listening.add_argument("--host", default="127.0.0.1")
+    listening.add_argument("--port", type=int, help="the service's poses port (default: the config's)")
+    listening.add_argument("--config", type=Path, help="service config to take the port from (default: service/default.yaml)")
+    listening.add_argument("--count", type=int, help="stop after N poses")
+    listening.add_argument("--duration", type=float, help="stop after S seconds")
+    listening.add_argument("--server-key", type=Path, help="the server's public key (server.key) for CurveZMQ")
+    listening.add_argument("--client-key", type=Path, help="this client's secret key (client.key_secret); default: a fresh pair")
+    listening.set_defaults(func=_listen)
+
+    keys = sub.add_parser("keys", help="CurveZMQ keys for the pose service").add_subparsers(dest="keys_command", required=True)
+    keys_generate = keys.add_parser("generate", help="write a server and a client key pair")
+    keys_generate.add_argument("--out", type=Path, required=True, help="directory for the keys")
+    keys_generate.set_defaults(func=_keys)
+
     bench = sub.add_parser("bench", help="measure the project's figures and write docs/benchmarks.md")
     bench.add_argument("--out", default="docs/benchmarks.md")
     bench.add_argument("--frames", type=int, default=40)
-    bench.add_argument("--only", nargs="+", metavar="SECTION", help="measure only these sections (dataset, tracker, rendering, calibration, arm_mask)")
+    bench.add_argument("--only", nargs="+", metavar="SECTION", help="measure only these sections (dataset, tracker, rendering, calibration, arm_mask, service, service_soak)")
     bench.set_defaults(func=_bench)
     return parser
 

@@ -13,13 +13,13 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-from numpy.typing import NDArray
 from tqdm import tqdm
 
 from maris_vision.datasets.bop import BopStereoDataset
 from maris_vision.datasets.evaluate import live_frame, one_split
 from maris_vision.errors import MarisError
 from maris_vision.geometry import make_T
+from maris_vision.perception.overlay import draw_outline, estimate_colour, tint_mask
 from maris_vision.perception.tracker import Tracker, TrackerConfig
 from maris_vision.rig import SIDES
 
@@ -58,11 +58,11 @@ def track_scene(dataset_dir: str | Path, scene: int, video: str | Path, config: 
                 image = cv2.remap(sample.rgb[side], *maps[side], cv2.INTER_LINEAR)
                 P = rig.P1 if side == "left" else rig.P2
                 if masks is not None:
-                    image[masks[side]] = (0.6 * image[masks[side]] + 0.4 * np.array([40, 90, 255])).astype(np.uint8)
-                _draw_outline(image, tracker, T_rect_cam @ T_true, P, (255, 255, 255), 1)
+                    tint_mask(image, masks[side])
+                draw_outline(image, tracker.body, T_rect_cam @ T_true, P, (255, 255, 255), 1)
                 if estimate.T_cam_left_obj is not None:
-                    colour = (60, 220, 60) if estimate.state == "tracking" and estimate.confidence >= 0.5 else (255, 150, 0)
-                    _draw_outline(image, tracker, T_rect_cam @ estimate.T_cam_left_obj, P, colour, 2)
+                    colour = estimate_colour(estimate.state, estimate.confidence)
+                    draw_outline(image, tracker.body, T_rect_cam @ estimate.T_cam_left_obj, P, colour, 2)
                 panels.append(image)
             canvas = np.hstack(panels)
             text = f"frame {sample.im_id}  {estimate.state}  confidence {estimate.confidence:.2f}"
@@ -73,9 +73,3 @@ def track_scene(dataset_dir: str | Path, scene: int, video: str | Path, config: 
         writer.release()
     return records
 
-
-def _draw_outline(image: NDArray[np.uint8], tracker: Tracker, T_rect_obj: NDArray[np.float64], P: NDArray[np.float64], colour, thickness: int) -> None:
-    """Draw the outer outline of the body's silhouette at a pose."""
-    silhouette = tracker.body.silhouette(T_rect_obj, P, tracker.size)
-    contours, _ = cv2.findContours(silhouette, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-    cv2.drawContours(image, contours, -1, colour, thickness, cv2.LINE_AA)

@@ -120,7 +120,7 @@ class Tracker:
     def _process(self, frame: LiveFrame) -> PoseEstimate:
         timings: dict[str, float] = {}
         clock = _Clock(timings)
-        problem = self._input_problem(frame)
+        problem = self.input_problem(frame)
         if problem is not None:
             log.warning("frame rejected: %s", problem)
             return self._estimate("lost", 0.0, timings, problem)
@@ -272,7 +272,7 @@ class Tracker:
         timings["total"] = sum(timings.values())
         return PoseEstimate(T, self._covariance.copy(), state, confidence, timings, reason)
 
-    def _input_problem(self, frame: LiveFrame) -> str | None:
+    def input_problem(self, frame: LiveFrame) -> str | None:
         """What makes this frame unusable, or None."""
         w, h = self.size
         for side in SIDES:

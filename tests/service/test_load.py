@@ -1,0 +1,20 @@
+"""The short soak CI runs: a `maris serve` process at 10 Hz with three subscribers (the 30-minute one is `make bench`)."""
+
+from maris_vision.service.load import ServiceProcess, free_ports, run_load, write_config
+
+
+def test_short_soak_at_10_hz_three_subscribers(tmp_path, smoke, smoke_frames):
+    ports = free_ports()
+    service = ServiceProcess(write_config(tmp_path / "service.yaml", ports, rig=str(smoke / "camera_rig.yaml")), threads=1)
+    try:
+        result = run_load(service, ports, [frame for frame, _ in smoke_frames], rate_hz=10.0, duration_s=20.0, subscribers=3)
+    finally:
+        assert service.stop() == 0
+    assert result.errors == 0 and result.frames_rejected == 0
+    assert result.frames_processed >= 0.5 * result.frames_sent
+    # Every subscriber gets every pose (none is slow here); frames the tracker skipped are counted as drops.
+    assert min(result.poses_received) >= result.frames_processed - 2
+    assert result.frames_processed + result.frames_dropped_by_service + result.frames_dropped_by_client >= result.frames_sent - 2
+    settled = [mib for t, mib in result.rss_mib if t >= 5.0]
+    assert settled[-1] <= 1.10 * settled[0], f"resident memory grew from {settled[0]:.0f} to {settled[-1]:.0f} MiB"
+    assert result.rss_max_mib <= 1536
