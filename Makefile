@@ -12,12 +12,13 @@ $(STAMP): pyproject.toml scripts/setup-env
 
 env: $(STAMP)
 
-# Main job (until the closed loop exists): the default scene in every water class, one contact sheet;
-# then the tracker, from nothing, over an approach to the pipe in coastal water, as a video.
+# Main job: one closed-loop grasp of the orange pipe in coastal water on the default scene: the stereo pair
+# rendered at 10 Hz, the tracker in a `maris serve` process over loopback, the TPC mission and the dynamic
+# control layer in MuJoCo physics -> out/grasp/summary.json, report.md, trial_000.mp4. Then the scene's
+# contact sheet in every water class.
 demo: $(STAMP)
+	$(VENV)/bin/maris grasp --default-scene --water coastal --seed 0 --video --out out/grasp
 	$(VENV)/bin/maris render --contact-sheet --out out/contact_sheet.png
-	$(VENV)/bin/maris dataset generate demo --out out/demo_dataset
-	$(VENV)/bin/maris track out/demo_dataset --scene 0 --video out/track_demo.mp4
 
 # CI's test run: everything but tests marked slow, on both cores.
 test: $(STAMP)

@@ -24,6 +24,7 @@ import cv2
 import mujoco
 import numpy as np
 
+from maris_vision.bench_grasp import GRASP_TRIALS, grasp_section, tpc_section
 from maris_vision.bench_service import service_section, service_soak_section
 from maris_vision.calib.underwater import calibrate_underwater
 from maris_vision.errors import MarisError
@@ -322,10 +323,10 @@ def arm_mask_section(repeats: int = 300) -> str:
     )
 
 
-SECTIONS = ("dataset", "tracker", "rendering", "calibration", "arm_mask", "service", "service_soak")
+SECTIONS = ("dataset", "tracker", "rendering", "calibration", "arm_mask", "service", "service_soak", "tpc", "grasp_truth", "grasp")
 
 
-def run(out: Path, frames: int = 40, only: tuple[str, ...] = SECTIONS) -> None:
+def run(out: Path, frames: int = 40, only: tuple[str, ...] = SECTIONS, grasp_trials: int = GRASP_TRIALS) -> None:
     """Measure and write the benchmark sections of the page (all, or those named in `only`)."""
     unknown = set(only) - set(SECTIONS)
     if unknown:
@@ -346,4 +347,10 @@ def run(out: Path, frames: int = 40, only: tuple[str, ...] = SECTIONS) -> None:
         write_section(out, "service", service_section(machine_description()))
     if "service_soak" in only:
         write_section(out, "service_soak", service_soak_section(machine_description()))
+    if "tpc" in only:
+        write_section(out, "tpc", tpc_section(machine_description()))
+    if "grasp_truth" in only:
+        write_section(out, "grasp_truth", grasp_section(machine_description(), "truth", grasp_trials))
+    if "grasp" in only:
+        write_section(out, "grasp", grasp_section(machine_description(), "service", grasp_trials))
     log.info("wrote %s", out)

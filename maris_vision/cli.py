@@ -111,7 +111,7 @@ def _track(args: argparse.Namespace) -> None:
 def _bench(args: argparse.Namespace) -> None:
     from maris_vision import bench
 
-    bench.run(Path(args.out), frames=args.frames, only=tuple(args.only or bench.SECTIONS))
+    bench.run(Path(args.out), frames=args.frames, only=tuple(args.only or bench.SECTIONS), grasp_trials=args.grasp_trials)
 
 
 def seed_type(text: str) -> int:
@@ -172,6 +172,17 @@ def _keys(args: argparse.Namespace) -> None:
 
     for path in generate_keys(args.out):
         print(path)
+
+
+def _grasp(args: argparse.Namespace) -> None:
+    from maris_vision.sim.trials import run_trials
+
+    summary = run_trials(args.trials, args.seed, args.water, args.out, pose_source=args.pose_source, video=args.video,
+                         workers=args.workers, ray_address=args.ray, current_max_m_s=args.current, default_scene=args.default_scene)  # fmt: skip
+    t = summary["time_to_grasp_s"]
+    mean = "-" if t["mean"] is None else f"{t['mean']:.1f} s"
+    print(f"{summary['trials']} trials: success {100 * summary['success_rate']:.1f} %, mean time to grasp {mean}; "
+          f"{args.out / 'summary.json'}, {args.out / 'report.md'}")  # fmt: skip
 
 
 def _add_switches(parser: argparse.ArgumentParser) -> None:
@@ -274,10 +285,25 @@ def build_parser() -> argparse.ArgumentParser:
     keys_generate.add_argument("--out", type=Path, required=True, help="directory for the keys")
     keys_generate.set_defaults(func=_keys)
 
+    grasp = sub.add_parser("grasp", help="closed-loop grasp trials in simulation: vision, TPC, dynamics, judged by physics")
+    grasp.add_argument("--trials", type=int, default=1)
+    grasp.add_argument("--seed", type=seed_type, default=0)
+    grasp.add_argument("--water", default="random", help="clear, coastal, turbid, extreme, or random (clear/coastal/turbid)")
+    grasp.add_argument("--out", type=Path, required=True, help="directory for summary.json, report.md, trials/, videos")
+    grasp.add_argument("--pose-source", choices=("service", "inproc", "truth"), default="service",
+                       help="service: a maris serve process over loopback (default); inproc: the tracker here; truth: ground truth")  # fmt: skip
+    grasp.add_argument("--current", type=float, default=0.3, help="largest current speed drawn (m/s)")
+    grasp.add_argument("--video", action="store_true", help="an MP4 per trial: external view and the tracker's view")
+    grasp.add_argument("--default-scene", action="store_true", help="one trial on the default scene (the orange pipe in the middle of the view)")
+    grasp.add_argument("--workers", type=int, default=1, help="trial processes (one per core)")
+    grasp.add_argument("--ray", metavar="ADDRESS", help="run trials on a Ray cluster (an address, 'auto', or 'local')")
+    grasp.set_defaults(func=_grasp)
+
     bench = sub.add_parser("bench", help="measure the project's figures and write docs/benchmarks.md")
     bench.add_argument("--out", default="docs/benchmarks.md")
     bench.add_argument("--frames", type=int, default=40)
-    bench.add_argument("--only", nargs="+", metavar="SECTION", help="measure only these sections (dataset, tracker, rendering, calibration, arm_mask, service, service_soak)")
+    bench.add_argument("--only", nargs="+", metavar="SECTION", help="measure only these sections (dataset, tracker, rendering, calibration, arm_mask, service, service_soak, tpc, grasp_truth, grasp)")
+    bench.add_argument("--grasp-trials", type=int, default=100, help="trials in each grasp section")
     bench.set_defaults(func=_bench)
     return parser
 

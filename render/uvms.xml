@@ -58,9 +58,11 @@
     <numeric name="velocity_limit/finger" data="1.5"/>
     <!-- Fingertip normal force limit (N), the seed's 150 N; finger torque ranges derive from it. -->
     <numeric name="gripper/fingertip_force_max" data="150"/>
-    <!-- Displaced volume (m^3) and centre of buoyancy in the vehicle frame (m): 1 % positive buoyancy. -->
+    <!-- Displaced volume (m^3) and centre of buoyancy in the vehicle frame (m): 1 % positive buoyancy. The
+         centre is trimmed (as a vehicle is ballasted) to sit above the robot's centre of mass with the arm
+         stowed (x = 0.043), so the vehicle floats level; 0.21 m above it, it rights itself when tilted. -->
     <numeric name="buoyancy/volume_m3" data="0.2171"/>
-    <numeric name="buoyancy/center" data="0 0 0.10"/>
+    <numeric name="buoyancy/center" data="0.043 0 0.10"/>
     <!-- Lens distortion of each camera behind its flat port (OpenCV plumb_bob k1 k2 p1 p2 k3): MuJoCo
          renders pinhole images, maris_vision.render.lens distorts them; calib/maris_stereo.yaml holds the same. -->
     <numeric name="camera/cam_left/distortion" data="0.092 -0.061 0.0005 -0.0004 0.012"/>

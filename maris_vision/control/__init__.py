@@ -1,1 +1,45 @@
-"""Task-priority control of the UVMS (issue 6)."""
+"""Task-priority control of the UVMS (issue 6): objectives, activations, the TPC solver, actions, missions.
+
+Per control tick the simulation builds a `ControlState` and calls `Mission.step`, which returns ẏ
+(13: arm joint rates, vehicle body-frame linear and angular velocity) and the gripper command:
+
+    mission = grasp_mission(robot)
+    out = mission.step(ControlState(robot, q, T_world_obj, T_world_grasp_goal, seabed_z, dt))
+    q = integrate(robot, q, out.ydot, dt)  # or hand out.ydot to the dynamic control layer
+"""
+
+from maris_vision.control.action import Action, unified_hierarchy
+from maris_vision.control.mission import Arc, ControlOutput, Mission, grasp_mission
+from maris_vision.control.objective import Objective, ObjectiveTerms
+from maris_vision.control.system import (
+    Y_DIM,
+    ControlState,
+    frame_jacobian,
+    integrate,
+    pin_v_from_ydot,
+    velocity_limits,
+    ydot_from_pin_v,
+)
+from maris_vision.control.tpc import Level, TPCSettings, TPCSolver, scale_to_limits
+
+__all__ = [
+    "Y_DIM",
+    "Action",
+    "Arc",
+    "ControlOutput",
+    "ControlState",
+    "Level",
+    "Mission",
+    "Objective",
+    "ObjectiveTerms",
+    "TPCSettings",
+    "TPCSolver",
+    "frame_jacobian",
+    "grasp_mission",
+    "integrate",
+    "pin_v_from_ydot",
+    "scale_to_limits",
+    "unified_hierarchy",
+    "velocity_limits",
+    "ydot_from_pin_v",
+]

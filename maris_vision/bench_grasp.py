@@ -1,0 +1,71 @@
+"""The closed loop's benchmark sections: randomised grasp trials with vision through the service, and with ground truth.
+
+Both run `run_trials` as `maris grasp` does (seeded trials: object, pose in the workspace, water
+clear/coastal/turbid, lighting, currents up to 0.3 m/s), on one worker per core, and report the
+success rate, time to grasp and the safety counters; the TPC section times the grasp mission's
+solver on one core.
+"""
+
+from __future__ import annotations
+
+import datetime
+import os
+import tempfile
+from collections import Counter
+from pathlib import Path
+
+from maris_vision.control.bench import tpc_solve_section
+from maris_vision.sim.trials import run_trials
+
+GRASP_TRIALS = 100
+GRASP_SEED = 2026
+
+
+def _table(summary: dict) -> list[str]:
+    records = summary["records"]
+    t = summary["time_to_grasp_s"]
+    by_water = Counter(r["spec"]["water"] for r in records)
+    wins = Counter(r["spec"]["water"] for r in records if r["success"])
+    reasons = Counter(r["reason"] for r in records if not r["success"])
+    rows = [
+        "| figure | value |",
+        "| --- | ---: |",
+        f"| trials | {summary['trials']} |",
+        f"| success rate | {100 * summary['success_rate']:.1f} % |",
+        *[f"| success, {w} | {wins[w]} / {n} |" for w, n in sorted(by_water.items())],
+        f"| time to grasp, mean / p90 | {_s(t['mean'])} / {_s(t['p90'])} |",
+        f"| joint-limit violations | {summary['joint_limit_violations']} |",
+        f"| seabed collisions (hull, arm links) | {summary['seabed_collisions']} |",
+        f"| largest roll/pitch during the approach | {summary['max_roll_pitch_approach_deg']:.1f} deg |",
+    ]
+    if reasons:
+        rows += ["", "Failures: " + "; ".join(f"{n} x {reason}" for reason, n in reasons.most_common())]
+    return rows
+
+
+def _s(value: float | None) -> str:
+    return "-" if value is None else f"{value:.1f} s"
+
+
+def grasp_section(machine: str, pose_source: str, trials: int = GRASP_TRIALS, workers: int | None = None) -> str:
+    """`trials` randomised trials with poses from `pose_source` (service or truth)."""
+    workers = workers or max(1, (os.cpu_count() or 1))
+    with tempfile.TemporaryDirectory() as tmp:
+        summary = run_trials(trials, GRASP_SEED, "random", Path(tmp), pose_source=pose_source, workers=workers)
+    target = "95 % (MARIS pool trials: 70 %)" if pose_source == "service" else "98 %"
+    title = "vision through the pose service" if pose_source == "service" else "ground-truth poses (the reference case)"
+    return "\n".join([
+        f"## Closed-loop grasps, {title}",
+        "",
+        f"Command: `make bench` (`maris bench --only grasp{'' if pose_source == 'service' else '_truth'}`; the same as "
+        f"`maris grasp --trials {trials} --seed {GRASP_SEED} --water random --pose-source {pose_source} --workers {workers}`), "
+        f"{datetime.date.today().isoformat()}; {machine}. Target: success >= {target}, zero joint-limit violations and seabed "
+        "collisions, roll/pitch within 5 deg during the approach.",
+        "",
+        *_table(summary),
+    ])
+
+
+def tpc_section(machine: str) -> str:
+    """The TPC solver's speed, with the command and the machine."""
+    return f"{tpc_solve_section().rstrip()}\n\nCommand: `make bench` (`maris bench --only tpc`), {datetime.date.today().isoformat()}; {machine}."
