@@ -126,6 +126,10 @@ def seed_type(text: str) -> int:
 
 
 def _serve(args: argparse.Namespace) -> None:
+    import faulthandler
+    import signal
+
+    faulthandler.register(signal.SIGUSR1, all_threads=True)  # `kill -USR1` shows where a stuck service is
     from maris_vision.service.config import load_config
     from maris_vision.service.recorder import Recorder
     from maris_vision.service.server import ready_line, serve

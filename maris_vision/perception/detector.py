@@ -60,7 +60,7 @@ class Detector:
         w, h = self.optimizer.size
         full = (0, 0, w, h)
         evidence = {
-            side: EvidenceImage.of(self.evidence.probability(side, image, None), full, None if masks is None else masks[side])
+            side: EvidenceImage.of(self.evidence.probability(side, image, None), full, None if masks is None else masks[side], self.evidence.edge_bias_px)
             for side, image in rectified.items()
         }
         blobs = {side: largest_blob(ev.probability > 0.5, self.params.min_area_px) for side, ev in evidence.items()}

@@ -22,6 +22,12 @@ class Evidence(ABC):
     """Object probability of a rectified image's region of interest."""
 
     needs_pose: bool = False  # True: only usable once `update` has seen an estimate
+    # Where this evidence puts the object's edge relative to the true one (px, outward positive);
+    # None: the region modality's default. Measured at the true poses of the train split (30 scenes,
+    # 2 per water class and object, extreme water left out; every 2nd frame; histograms learned
+    # from the true silhouettes), median over the 15 groups: network -0.41, histograms +0.32, fused
+    # +0.09 px (it varies by about +-0.3 px between objects: the test split's pipe +0.2, amphora -0.27).
+    edge_bias_px: float | None = None
 
     @abstractmethod
     def probability(self, side: str, rgb: NDArray[np.uint8], roi: Roi | None = None) -> NDArray[np.float32]:
@@ -36,6 +42,8 @@ class Evidence(ABC):
 
 class SegnetEvidence(Evidence):
     """The compact segmentation network's object channel."""
+
+    edge_bias_px = -0.41  # it segments slightly thin (half-resolution output, upsampled)
 
     def __init__(self, weights: str | Path | None = None):
         import torch
@@ -61,6 +69,11 @@ class HistogramEvidence(Evidence):
     """Colour-histogram posteriors p_f / (p_f + p_b), per camera, blended over frames (RBGT)."""
 
     needs_pose = True
+    # Fat at the true poses (+0.32 px: edge pixels mix the colours, the water's haze spreads the
+    # object's), but tracked, the histograms learn from the estimated silhouette: chosen by tracking
+    # the train split (15 scenes, histograms only) with +0.32, 0 and -0.35 px, grasp-ready 50.8,
+    # 54.0, 31.7 %, median error within 1 m 10.3, 6.2, 8.9 mm.
+    edge_bias_px = 0.0
 
     def __init__(self, bins: int = 16, band_px: int = 25, learning_rate: float = 0.3):
         self.bins, self.band_px, self.rate = bins, band_px, learning_rate
@@ -118,6 +131,11 @@ class FusedEvidence(Evidence):
     from this object in this water over the last frames, place its edges at full resolution. Before
     the histograms have seen an estimate their vote is 0.5 and the network decides alone.
     """
+
+    # The two biases nearly cancel. At the true poses the fused edge sits at +0.09 px, but tracked,
+    # the histograms learn from the estimated silhouette, not the true one: chosen by tracking the
+    # train split (15 scenes) with -0.35, -0.15 and +0.09 px, grasp-ready 65.9, 66.7, 63.5 %.
+    edge_bias_px = -0.15
 
     def __init__(self, segnet: SegnetEvidence, histograms: HistogramEvidence | None = None, clip: float = 0.02):
         self.segnet, self.histograms, self.clip = segnet, histograms or HistogramEvidence(), clip

@@ -30,11 +30,14 @@ class OptimizerParams:
     contour_at: tuple[int, ...] = (0, 2)  # iterations that recompute the contour (a few ms each)
     contour_points: int = 200  # per camera
     # A prior on the pose of the start of the refinement (the prediction), as information per rad^2
-    # and per m^2 (1e3 and 1e4: about 2 deg and 1 cm). The data constrain lateral position and the
+    # and per m^2 (1e3 and 1e3: about 2 deg and 3 cm). The data constrain lateral position and the
     # outline's direction far more; the prior matters where they are weak (depth, tilt towards the
-    # camera), and there it filters the frame-to-frame jitter.
+    # camera), and there it filters the frame-to-frame jitter. The prediction carries navigation's
+    # per-frame jitter (and the last estimate's error): 10-30 mm off in the test split's tracked
+    # frames, so a 1 cm prior (1e4) held estimates there; measured on 15 train scenes, 1e3 against
+    # 1e4: grasp-ready 63.5 against 51.6 %, 5 cm / 5 deg 51.3 against 45.0 %.
     rotation_damping: float = 1e3
-    translation_damping: float = 1e4
+    translation_damping: float = 1e3
     symmetry_damping: float = 1e8
     depth_gates_m: tuple[float, ...] = (0.05, 0.03, 0.02, 0.015, 0.01)  # depth partners farther are dropped
     max_rotation_step: float = 0.3  # rad per iteration

@@ -227,7 +227,7 @@ class Tracker:
                 x0, y0, x1, y1 = roi
                 image[y0:y1, x0:x1] = self.preprocessor(np.ascontiguousarray(image[y0:y1, x0:x1]))
             prob = provider.probability(side, image, roi)
-            out[side] = EvidenceImage.of(prob, roi, None if masks is None else masks[side])
+            out[side] = EvidenceImage.of(prob, roi, None if masks is None else masks[side], provider.edge_bias_px)
         return out
 
     def _disparity(self, rectified, masks, roi: Roi, span: tuple[float, float]) -> DisparityImage:

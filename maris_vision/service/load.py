@@ -61,10 +61,18 @@ class ServiceProcess:
         return self.psutil.memory_info().rss
 
     def stop(self, sig: int = signal.SIGINT, timeout_s: float = 30.0) -> int:
-        """Signal it and wait; its exit code."""
+        """Signal it and wait; its exit code. One that does not stop dumps its threads' stacks, is killed, and is an error."""
         if self.process.poll() is None:
             self.process.send_signal(sig)
-        return self.process.wait(timeout=timeout_s)
+        try:
+            return self.process.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            self.process.send_signal(signal.SIGUSR1)  # `maris serve` dumps every thread's stack (faulthandler)
+            time.sleep(1.0)
+            self.process.kill()
+            self.process.wait()
+            raise MarisError(f"maris serve did not stop within {timeout_s:.0f} s of signal {sig}; its last output: "
+                             f"{''.join(self.stderr_lines[-60:])}") from None  # fmt: skip
 
 
 def free_ports() -> Ports:

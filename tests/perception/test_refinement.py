@@ -94,6 +94,34 @@ def test_line_fits_see_the_edge_beyond_a_shrunken_contour(pipe):
     assert np.median(lines.displacement) > 0.3
 
 
+def test_an_evidence_image_states_its_own_edge_bias(pipe):
+    T = _pose()
+    contour = pipe.contour(T, RIG.P1, RIG.size)
+    plain = _evidence(pipe, T)["left"]
+    _, unbiased = UNBIASED.equations(T, RIG.P1, contour, plain, 1.0)
+    fat = EvidenceImage(plain.probability, plain.x0, plain.y0, plain.masked, edge_bias_px=0.5)
+    _, corrected = UNBIASED.equations(T, RIG.P1, contour, fat, 1.0)  # the image's bias wins over the modality's 0
+    np.testing.assert_allclose(corrected.displacement, unbiased.displacement - 0.5)
+
+
+def test_huber_weights_bound_the_pull_of_a_far_edge(pipe):
+    T = _pose()
+    contour = pipe.contour(T, RIG.P1, RIG.size)
+    ev = _evidence(pipe, T)["left"]
+    one = type(contour)(contour.points_obj[:1], contour.uv[:1], contour.normals_uv[:1], contour.silhouette)
+    # The line's edge where the true one is, then pushed 6 samples outward by a blob next to it.
+    u, v = np.round(one.uv[0] + 4.0 * one.normals_uv[0]).astype(int)
+    prob = ev.probability.copy()
+    cv2.circle(prob, (int(u), int(v)), 4, 0.95, -1)
+    pushed = EvidenceImage(prob, ev.x0, ev.y0, ev.masked)
+    robust, plain = RegionModality(RegionParams(edge_bias_px=0.0)), RegionModality(RegionParams(edge_bias_px=0.0, huber_samples=0.0))
+    eq_robust, lines = robust.equations(T, RIG.P1, one, pushed, 1.0)
+    eq_plain, _ = plain.equations(T, RIG.P1, one, pushed, 1.0)
+    assert lines.displacement[0] > 4.0
+    ratio = np.trace(eq_robust.H) / np.trace(eq_plain.H)
+    np.testing.assert_allclose(ratio, 2.0 / abs(lines.displacement[0]), rtol=1e-6)
+
+
 @pytest.mark.parametrize("name", ["pipe_orange", "amphora"])
 def test_gauss_newton_converges_from_a_perturbed_pose(name):
     body = Body(load_object(name))

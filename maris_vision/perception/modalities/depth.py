@@ -24,7 +24,11 @@ from maris_vision.perception.roi_stereo import DisparityImage
 class DepthParams:
     """Noise model and outlier rejection."""
 
-    disparity_sigma_px: float = 1.0  # textureless, turbid surfaces: SGBM's spread is wide
+    # Textureless, turbid surfaces: SGBM's spread is wide. At the true poses of 15 train scenes the
+    # partners' depth is off by a median absolute deviation of 10-35 mm at 1-1.5 m (1-1.5 px of
+    # disparity) and biased far by 10-20 mm (about 0.5 px); 2.5 px counts both as noise, so that the
+    # modality no longer overrules the outline's size (at 1 px the amphora came out 4 mm further off).
+    disparity_sigma_px: float = 2.5
     weight: float = 1.0  # scales this modality's information against the region modality's
     max_points: int = 300
 

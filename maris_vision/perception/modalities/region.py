@@ -32,10 +32,15 @@ class RegionParams:
     probability_clip: float = 0.02  # no pixel is ever certain: bounds one pixel's vote
     variance_floor_px2: float = 0.25
     max_masked_fraction: float = 0.4
-    # Where the evidence puts an edge relative to the true one (px, outward positive): the network
-    # segments slightly thin. Measured at the true poses of the train split (40 scenes, every 4th
-    # frame; median per frame): clear -0.32, coastal -0.36, turbid -0.43 px. Left uncorrected, it
-    # reads as scale, i.e. depth, which the outline's size constrains four times more than its disparity.
+    # Robust (Huber) weights: a line whose edge lies farther than this many samples from the contour
+    # counts as if it lay there. What no pose can explain (an arm's shadow the network calls
+    # background, a notch the mask's margin leaves) would otherwise pull like any other edge.
+    huber_samples: float = 2.0
+    # Where the evidence puts an edge relative to the true one (px, outward positive), for evidence
+    # that does not state its own (`EvidenceImage.edge_bias_px`): the network segments slightly thin.
+    # Measured at the true poses of the train split (40 scenes, every 4th frame; median per frame):
+    # clear -0.32, coastal -0.36, turbid -0.43 px. Left uncorrected, it reads as scale, i.e. depth,
+    # which the outline's size constrains four times more than its disparity.
     edge_bias_px: float = -0.35
 
 
@@ -47,14 +52,18 @@ class EvidenceImage:
     x0: int
     y0: int
     masked: NDArray[np.float32]  # (h, w): 1 where the arm mask excludes the pixel
+    # Where this evidence puts an edge relative to the true one (px, outward positive), if its
+    # provider measured it; None: the region modality's default (`RegionParams.edge_bias_px`).
+    edge_bias_px: float | None = None
 
     @classmethod
-    def of(cls, probability: NDArray[np.float32], roi: tuple[int, int, int, int], arm: NDArray[np.bool_] | None):
+    def of(cls, probability: NDArray[np.float32], roi: tuple[int, int, int, int], arm: NDArray[np.bool_] | None,
+           edge_bias_px: float | None = None):  # fmt: skip
         """Evidence from a ROI's probability and the full image's arm mask (None: nothing masked)."""
         x0, y0, x1, y1 = roi
         masked = np.zeros(probability.shape, np.float32) if arm is None else arm[y0:y1, x0:x1].astype(np.float32)
         p = np.where(masked > 0, UNINFORMATIVE, probability).astype(np.float32)
-        return cls(p, x0, y0, masked)
+        return cls(p, x0, y0, masked, edge_bias_px)
 
 
 @dataclass(frozen=True)
@@ -94,7 +103,8 @@ class RegionModality:
         d = self._steps[self._offsets] * step_px
         mean = posterior @ d
         variance = posterior @ d**2 - mean**2 + p.variance_floor_px2
-        return LineFit(np.flatnonzero(usable), mean - p.edge_bias_px, variance)
+        bias = p.edge_bias_px if evidence.edge_bias_px is None else evidence.edge_bias_px
+        return LineFit(np.flatnonzero(usable), mean - bias, variance)
 
     def equations(
         self, T_rect_obj: NDArray[np.float64], P: NDArray[np.float64], contour: Contour, evidence: EvidenceImage, step_px: float
@@ -111,5 +121,8 @@ class RegionModality:
         # d(n . uv)/dX for the rectified pinhole u = (P0 . X + P03) / Z, v = (P1 . X) / Z.
         grad = (n[:, :1] * (P[0, :3] - uv[i, :1] * ez) + n[:, 1:] * (P[1, :3] - uv[i, 1:] * ez)) / Z
         J = twist_rows(contour.points_obj[i], grad @ R)
-        return NormalEquations.from_rows(J, lines.displacement, 1.0 / lines.variance), lines
+        w = 1.0 / lines.variance
+        if self.params.huber_samples > 0:
+            w = w * np.minimum(1.0, self.params.huber_samples * step_px / np.maximum(np.abs(lines.displacement), 1e-9))
+        return NormalEquations.from_rows(J, lines.displacement, w), lines
 
