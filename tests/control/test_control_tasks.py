@@ -74,11 +74,21 @@ def test_rate_objectives_select_their_velocities(robot):
     ydot = rng.normal(size=Y_DIM)
     assert np.array_equal(VehicleMotionMinimality().compute(s).J @ ydot, ydot[VEHICLE])
     assert np.array_equal(ArmMotionMinimality().compute(s).J @ ydot, ydot[ARM])
-    yaw = VehicleYawRate(0.1).compute(s)
+    yaw = VehicleYawRate(0.1, hold_s=0.0).compute(s)
     R0 = s.T_world("vehicle")[:3, :3]
     R1 = ControlState(robot, integrate(robot, q, ydot, H)).T_world("vehicle")[:3, :3]
     assert np.isclose(yaw.J @ ydot, pin.log3(R1 @ R0.T)[2] / H, atol=1e-5) and yaw.xdot_ref[0] == 0.1
     assert all(o.is_rate for o in (VehicleMotionMinimality(), ArmMotionMinimality(), VehicleYawRate()))
+
+
+def test_search_holds_then_sweeps_within_its_bounds():
+    """The yaw reference: zero while holding, then ±rate so the heading swings ±sweep_rad about where it was."""
+    yaw = VehicleYawRate(0.1, hold_s=3.0, sweep_rad=0.6)
+    dt = 0.04
+    rates = np.array([yaw.reference(k * dt) for k in range(int(60 / dt))])
+    heading = np.cumsum(rates) * dt
+    assert np.all(rates[: int(3 / dt)] == 0.0) and set(np.unique(rates[int(3 / dt) :])) == {-0.1, 0.1}
+    assert abs(heading.max() - 0.6) < 0.01 and abs(heading.min() + 0.6) < 0.01
 
 
 def test_objectives_without_an_estimate_are_inactive(robot):

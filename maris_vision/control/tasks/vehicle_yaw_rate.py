@@ -1,4 +1,9 @@
-"""Vehicle yaw rate: turn about the world vertical at a set rate (the search for a lost target)."""
+"""Vehicle yaw rate: turn about the world vertical at a set rate (the search for a lost target).
+
+The search first holds still for `hold_s` (the tracker gets a few frames of the view where it last
+saw the object), then sweeps the heading back and forth by `sweep_rad` either side at `rate`: a
+target lost nearby comes back into view, where a steady spin would carry the cameras away from it.
+"""
 
 from __future__ import annotations
 
@@ -14,8 +19,22 @@ class VehicleYawRate(Objective):
 
     dim = 1
 
-    def __init__(self, rate: float = 0.1, name: str = "vehicle_yaw_rate") -> None:
-        self.name, self.rate = name, rate
+    def __init__(self, rate: float = 0.1, name: str = "vehicle_yaw_rate", hold_s: float = 3.0, sweep_rad: float = 0.6) -> None:
+        self.name, self.rate, self.hold_s, self.sweep_rad = name, rate, hold_s, sweep_rad
+        self._elapsed = 0.0
+
+    def on_enter(self, state: ControlState) -> None:
+        """Restart the pattern: hold, then sweep."""
+        self._elapsed = 0.0
+
+    def reference(self, elapsed_s: float) -> float:
+        """The yaw rate `elapsed_s` into the search: zero while holding, then a triangle sweep of ±`sweep_rad`."""
+        t = elapsed_s - self.hold_s
+        if t < 0 or self.rate == 0:
+            return 0.0
+        quarter = self.sweep_rad / abs(self.rate)  # time to swing from the middle to one side
+        phase = (t + quarter) % (4 * quarter)  # 0..2q: one way, 2q..4q: back
+        return self.rate if phase < 2 * quarter else -self.rate
 
     @property
     def is_rate(self) -> bool:
@@ -26,4 +45,6 @@ class VehicleYawRate(Objective):
         """J maps body ω to world yaw rate; the reference is the constant search rate."""
         J = np.zeros((1, Y_DIM))
         J[0, VEHICLE_ANGULAR] = state.R_world_vehicle[2]
-        return ObjectiveTerms(np.zeros(1), J, np.array([self.rate]), equality(1))
+        rate = self.reference(self._elapsed)
+        self._elapsed += state.dt
+        return ObjectiveTerms(np.zeros(1), J, np.array([rate]), equality(1))
