@@ -143,12 +143,12 @@ def run_load(service: ServiceProcess, ports: Ports, frames: list[LiveFrame], rat
             if isinstance(message, protocol.Pose):
                 received[i].append((message.frame_seq, time.monotonic(), message.latency_ms.get("total", float("nan"))))
 
+    for sub in subs:  # every subscription live before the first frame (and before its reader owns the socket)
+        while sub.next(protocol.Heartbeat, 5.0) is None:
+            pass
     readers = [threading.Thread(target=read, args=(i,), daemon=True) for i in range(len(subs))]
     for reader in readers:
         reader.start()
-    for sub in subs:  # every subscription live before the first frame
-        while sub.next(protocol.Heartbeat, 5.0) is None:
-            pass
     before = control.status()
     rss: list[tuple[float, float]] = []
     start = time.monotonic()
