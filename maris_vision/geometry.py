@@ -104,6 +104,14 @@ def rotation_about_axis(axis: ArrayLike, angle: float) -> NDArray[np.float64]:
     return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * (K @ K)
 
 
+def perturbed_pose(T: ArrayLike, d: ArrayLike) -> NDArray[np.float64]:
+    """T with d[:3] added to its position and its rotation turned by the rotation vector d[3:] in its own frame (pose noise)."""
+    T, d = np.asarray(T, dtype=float), np.asarray(d, dtype=float).reshape(6)
+    angle = float(np.linalg.norm(d[3:]))
+    R_noise = rotation_about_axis(d[3:], angle) if angle > 0 else np.eye(3)
+    return make_T(T[:3, :3] @ R_noise, T[:3, 3] + d[:3])
+
+
 def skew(w: ArrayLike) -> NDArray[np.float64]:
     """The cross-product matrix [w]x, so that skew(w) @ p == cross(w, p)."""
     x, y, z = np.asarray(w, dtype=float).reshape(3)

@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 
 from maris_vision.control.activation import (
     activation_interval,
+    equality,
     inner_target,
     ramp_scalar,
 )
@@ -88,3 +89,22 @@ class InequalityObjective(Objective):
         x_star = min(max(x, lo + band), max(hi - band, lo + band))
         rate = max(-self.max_rate, min(self.max_rate, -self.gain * (x - x_star)))
         return ObjectiveTerms(np.array([x]), J, np.array([rate]), np.array([a]))
+
+
+class MotionMinimality(Objective):
+    """x = one part of ẏ (a rate objective), J selects it, ẋ̄ = 0: that part of the system kept still."""
+
+    def __init__(self, name: str, part: slice) -> None:
+        self.name = name
+        self.dim = part.stop - part.start
+        self._J = np.zeros((self.dim, Y_DIM))
+        self._J[:, part] = np.eye(self.dim)
+
+    @property
+    def is_rate(self) -> bool:
+        """x is a velocity."""
+        return True
+
+    def compute(self, state: ControlState) -> ObjectiveTerms:
+        """Selection Jacobian and zero reference (x is not a configuration function: reported as zeros)."""
+        return ObjectiveTerms(np.zeros(self.dim), self._J, np.zeros(self.dim), equality(self.dim))

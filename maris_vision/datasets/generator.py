@@ -24,11 +24,24 @@ from tqdm import tqdm
 
 from maris_vision.datasets import bop
 from maris_vision.datasets.spec import DatasetSpec, load_spec
-from maris_vision.geometry import invert_T, make_T, quat_wxyz_from_matrix, rotation_about_axis
+from maris_vision.geometry import (
+    invert_T,
+    make_T,
+    perturbed_pose,
+    quat_wxyz_from_matrix,
+    rotation_about_axis,
+)
 from maris_vision.objects import load_object
 from maris_vision.render.stereo import SIDES, StereoFrame, StereoRenderer, arm_mask
 from maris_vision.render.water import load_water_class
-from maris_vision.render.world import OBJECT_GROUP, ObjectPlacement, World, build_world, make_data, set_joint_angles
+from maris_vision.render.world import (
+    OBJECT_GROUP,
+    ObjectPlacement,
+    World,
+    build_world,
+    make_data,
+    set_joint_angles,
+)
 from maris_vision.rig import rig_from_model
 from maris_vision.robot import ARM_JOINTS, STOWED_POSTURE, UVMSModel
 
@@ -92,10 +105,7 @@ def vehicle_pose_for_range(
 def navigation_pose(T_true: NDArray, rng: np.random.Generator, bias: NDArray, sigma_m: float, sigma_deg: float) -> NDArray:
     """What navigation reports: the true pose with a scene-constant bias and per-frame jitter."""
     jitter = rng.normal(0.0, 1.0, 6) * np.r_[[sigma_m * 0.3] * 3, [np.deg2rad(sigma_deg) * 0.3] * 3]
-    d = bias + jitter
-    angle = np.linalg.norm(d[3:])
-    R_noise = rotation_about_axis(d[3:], angle) if angle > 0 else np.eye(3)
-    return make_T(T_true[:3, :3] @ R_noise, T_true[:3, 3] + d[:3])
+    return perturbed_pose(T_true, bias + jitter)
 
 
 class SceneRenderer:

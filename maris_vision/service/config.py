@@ -11,7 +11,7 @@ import yaml
 
 from maris_vision.datasets.methods.tracker_method import SWITCHES as TRACKER_SWITCHES
 from maris_vision.errors import MarisError, one_line
-from maris_vision.paths import PROJECT_ROOT
+from maris_vision.paths import DEFAULT_RIG, PROJECT_ROOT
 from maris_vision.perception.tracker import TrackerConfig
 
 DEFAULT_CONFIG = PROJECT_ROOT / "service" / "default.yaml"
@@ -33,7 +33,7 @@ class ServiceConfig(msgspec.Struct, forbid_unknown_fields=True, kw_only=True, fr
     bind: str = "127.0.0.1"
     ports: Ports = Ports()
     object: str = "pipe_orange"
-    rig: str = str(PROJECT_ROOT / "calib" / "maris_stereo.yaml")
+    rig: str = str(DEFAULT_RIG)
     tracker: dict[str, bool] = {}
     heartbeat_s: float = 1.0
     pose_queue_per_subscriber: int = 100

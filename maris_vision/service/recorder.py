@@ -83,6 +83,7 @@ class Recorder:
                 raise MarisError(f"cannot start the Foxglove bridge on {foxglove_host}:{foxglove_port}: {exc}") from None
         self._channels()
         self._maps = {side: rig.rectification_maps(side, cv2.CV_16SC2) for side in SIDES}
+        self._T_rect_cam = make_T(rig.R1, np.zeros(3))
         self._masker = ArmMasker(rig, UVMSModel())  # its own robot model: Pinocchio data is not shared across threads
         self._queue: queue.Queue = queue.Queue(maxsize=QUEUE_FRAMES)
         self._object_sent: str | None = None
@@ -144,7 +145,6 @@ class Recorder:
     def _write(self, frame: LiveFrame, estimate: PoseEstimate, pose: protocol.Pose, tracker: Tracker) -> None:
         stamp = _timestamp(frame.stamp_ns)
         masks = self._masker.masks(frame.joint_names, frame.joint_angles)
-        T_rect_cam = make_T(self.rig.R1, np.zeros(3))
         for side in SIDES:
             frame_id = f"cam_{side}"
             self._images[side].log(_jpeg(frame.rgb[side], stamp, frame_id), log_time=frame.stamp_ns)
@@ -154,7 +154,7 @@ class Recorder:
             if estimate.T_cam_left_obj is not None:
                 P = self.rig.P1 if side == "left" else self.rig.P2
                 colour = estimate_colour(estimate.state, estimate.confidence)
-                draw_outline(rectified, tracker.body, T_rect_cam @ estimate.T_cam_left_obj, P, colour, 2)
+                draw_outline(rectified, tracker.body, self._T_rect_cam @ estimate.T_cam_left_obj, P, colour, 2)
             self._overlays[side].log(_jpeg(rectified, stamp, frame_id), log_time=frame.stamp_ns)
         transforms = [_transform("world", "vehicle", frame.T_world_vehicle_nav, stamp),
                       _transform("vehicle", "cam_left", self.rig.T_vehicle_cam_left, stamp)]  # fmt: skip

@@ -51,6 +51,9 @@ class VehicleVelocityController:
         self.water, self.gains = water, gains
         self.integral = np.zeros(6)
         self._wrench_limit = np.abs(self.allocation.B) @ self.allocation.max_thrust_n
+        # Per axis: mass (or inertia) times the loop's bandwidth, so each axis responds at its bandwidth.
+        self._scale = np.concatenate([self.mass * np.ones(3), self.inertia])
+        self._bandwidth = np.array([gains.vehicle_linear] * 3 + [gains.vehicle_angular] * 3)
 
     def velocity(self, data: mujoco.MjData) -> NDArray[np.float64]:
         """[v; ω] in the body frame (MuJoCo's free joint: world linear, body angular)."""
@@ -62,8 +65,7 @@ class VehicleVelocityController:
         """Thrusts that drive the body velocity toward `reference` = [v; ω] (body frame)."""
         g = self.gains
         error = np.asarray(reference, float) - self.velocity(data)
-        scale = np.concatenate([self.mass * np.ones(3), self.inertia])
-        bandwidth = np.array([g.vehicle_linear] * 3 + [g.vehicle_angular] * 3)
+        scale, bandwidth = self._scale, self._bandwidth
         limit = g.integral_limit * self._wrench_limit
         self.integral = np.clip(self.integral + dt * g.vehicle_integral * bandwidth * scale * error, -limit, limit)
         R = data.xmat[self.body].reshape(3, 3)

@@ -77,21 +77,25 @@ class GraspController:
             return ControlOutput(np.zeros(Y_DIM), self.mission.current.gripper, HOLD_STATION, {}, {"fault": fault})
         q = self.robot.q_from_state(T_world_vehicle_nav, joint_angles)
         T_obj = None if pose_filter.lost(t) else pose_filter.T_world_obj
-        probe = ControlState(self.robot, q, dt=dt)
-        goal = None if T_obj is None else self._goal(T_obj, probe.T_world("grasp"))
+        state = ControlState(self.robot, q, T_world_obj=T_obj, seabed_z=SEABED_Z, dt=dt)
+        T_grasp = state.T_world("grasp")
+        # Set after construction so the kinematics run once; the goal is built from the estimate the
+        # state has already checked (a non-finite one became None), so it is finite too.
+        T_obj = state.T_world_obj
+        goal = None if T_obj is None else self._goal(T_obj, T_grasp)
         flags = self._gripper_flags(t, joint_angles)
         if self.mission.action != "approach":
             self._descending = False
         elif goal is not None and not self._descending:
             pregrasp = goal.copy()
             pregrasp[2, 3] += PREGRASP_HEIGHT_M
-            if np.linalg.norm(probe.T_world("grasp")[:3, 3] - pregrasp[:3, 3]) < PREGRASP_TOL_M:
+            if np.linalg.norm(T_grasp[:3, 3] - pregrasp[:3, 3]) < PREGRASP_TOL_M:
                 self._descending = True
             else:
                 goal, flags["goal_reached"] = pregrasp, False
         elif goal is not None:
-            flags["goal_reached"] = self._at_goal(probe.T_world("grasp"), goal)
-        state = ControlState(self.robot, q, T_world_obj=T_obj, T_world_grasp_goal=goal, seabed_z=SEABED_Z, dt=dt)
+            flags["goal_reached"] = self._at_goal(T_grasp, goal)
+        state.T_world_grasp_goal = goal
         return self.mission.step(state, flags, dt)
 
     def _goal(self, T_obj: NDArray[np.float64], T_grasp_now: NDArray[np.float64]) -> NDArray[np.float64]:

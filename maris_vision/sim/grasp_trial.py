@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from maris_vision.control.pose_filter import PoseFilter, PoseMeasurement
-from maris_vision.geometry import invert_T, make_T, rotation_about_axis
+from maris_vision.geometry import invert_T, make_T, perturbed_pose
 from maris_vision.objects import ObjectModel, load_object
 from maris_vision.perception.frame import LiveFrame
 from maris_vision.render.scene import DEFAULT_TARGET_XY_YAW
@@ -156,19 +156,12 @@ class GraspTrial:
         self.arm_q = np.array([m.jnt_qposadr[m.joint(j).id] for j in ARM_JOINTS])
         self.finger_q = np.array([m.jnt_qposadr[m.joint(j).id] for j in FINGER_JOINTS])
         self.arm_range = m.jnt_range[[m.joint(j).id for j in ARM_JOINTS]]
-        robot_bodies = {b for b in range(m.nbody) if self._in_subtree(b, self.vehicle)}
+        robot_bodies = {b for b in range(m.nbody) if m.body_rootid[b] == self.vehicle}  # the vehicle roots the robot's tree
         fingers = {b for b in robot_bodies if m.body(b).name.startswith("finger_")}
         self._robot_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] in robot_bodies - fingers}
         self._finger_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] in fingers}
         self._floor_geoms = {g for g in range(m.ngeom) if m.geom_bodyid[g] == 0}
         self.grasp_site = m.site("grasp").id
-
-    def _in_subtree(self, body: int, root: int) -> bool:
-        while body > 0:
-            if body == root:
-                return True
-            body = self.mj.body_parentid[body]
-        return False
 
     # -- what the robot knows ----------------------------------------------------------------------
 
@@ -178,11 +171,7 @@ class GraspTrial:
 
     def T_world_vehicle_nav(self) -> NDArray[np.float64]:
         """Navigation's estimate: the truth with a constant bias and a little jitter."""
-        d = self._nav_bias + self._nav_rng.normal(0.0, 0.1, 6) * np.abs(self._nav_bias)
-        T = self.T_world_vehicle_true()
-        angle = float(np.linalg.norm(d[3:]))
-        R = rotation_about_axis(d[3:], angle) if angle > 0 else np.eye(3)
-        return make_T(T[:3, :3] @ R, T[:3, 3] + d[:3])
+        return perturbed_pose(self.T_world_vehicle_true(), self._nav_bias + self._nav_rng.normal(0.0, 0.1, 6) * np.abs(self._nav_bias))
 
     def joint_angles(self) -> dict[str, float]:
         """Arm and finger angles from the joint encoders."""

@@ -109,11 +109,8 @@ class ServicePoses(PoseSource):
         self.timeouts = 0
 
     def start_trial(self, model: ObjectModel) -> None:
-        if model.source == "library":
-            self.client.control.select_target(model.name)
-        else:
-            self.client.control.select_target(str(model.mesh_path))
-        self.client.control.reset()
+        # A selected target gets a fresh tracker on the service, which starts from nothing.
+        self.client.control.select_target(model.name if model.source == "library" else str(model.mesh_path))
 
     def answer(self, frame: LiveFrame, T_cam_obj_true: NDArray[np.float64]) -> VisionAnswer:
         from maris_vision.service.frames import pose_matrix

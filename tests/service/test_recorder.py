@@ -9,18 +9,13 @@ from service_helpers import connect, stamped, start_service
 from maris_vision.errors import MarisError
 from maris_vision.rig import StereoRig
 from maris_vision.service import protocol
+from maris_vision.service.load import free_ports
 from maris_vision.service.recorder import Recorder
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def test_recording_holds_every_channel(tmp_path, smoke_config, smoke_frames, stamps):
     path = tmp_path / "run.mcap"
-    port = _free_port()
+    port = free_ports().frames  # any free port: the Foxglove bridge's
     recorder = Recorder(StereoRig.load(smoke_config.rig), path, foxglove_port=port)
     service = start_service(smoke_config, recorder=recorder)
     try:
