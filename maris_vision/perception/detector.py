@@ -6,11 +6,15 @@ disparity, hence the depth; the left blob's centroid ray at that depth places th
 The left blob's principal direction fixes the image direction of the model's longest axis, which
 leaves its sign, its tilt towards the camera and the roll about it: each combination is one
 hypothesis, refined briefly from coarse to fine, and the one whose silhouette best matches the
-evidence in both images wins (its IoU is the detection score).
+evidence in both images wins (its IoU is the detection score). When that score is too low, the same
+is tried on the evidence's confident core (a higher probability level), which separates the object
+from a weaker bleed of probability around it; the detection names the level it was found at so
+that the tracker judges it in the same evidence.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import cv2
@@ -19,7 +23,7 @@ from numpy.typing import NDArray
 
 from maris_vision.geometry import make_T, rotation_about_axis
 from maris_vision.perception.body import Body
-from maris_vision.perception.evidence import Evidence
+from maris_vision.perception.evidence import CoreEvidence, Evidence, raise_level
 from maris_vision.perception.modalities.region import EvidenceImage
 from maris_vision.perception.optimizer import Optimizer, Refinement
 from maris_vision.perception.quality import silhouette_iou
@@ -34,6 +38,18 @@ class DetectorParams:
     rolls: int = 4  # rolls about the long axis tried for a body that is not symmetric about it
     coarse_steps_px: tuple[float, ...] = (8.0, 4.0, 2.0, 2.0)
     depth_range_m: tuple[float, float] = (0.25, 5.0)
+    # Object-probability levels tried in turn. At 0.5 a bleed of weaker probability over the lit
+    # seabed can merge with the object's blob (turbid water, moving light); at 0.85 or 0.95 only the core is left.
+    levels: tuple[float, ...] = (0.5, 0.85, 0.95)
+    same_blob_ratio: float = 0.8  # a higher level whose blobs keep this share of the area adds nothing new
+
+
+@dataclass(frozen=True)
+class Detection:
+    """The refined pose found from nothing and the evidence (level) it was found in, to judge it by."""
+
+    refinement: Refinement
+    evidence: Evidence
 
 
 @dataclass(frozen=True)
@@ -55,17 +71,28 @@ class Detector:
         self._long_axis, self._second_axis = axes[0], axes[1]
         self._symmetric_about_long = any(abs(a @ self._long_axis) > 0.95 for a in body.symmetry_axes)
 
-    def detect(self, rectified: dict[str, NDArray[np.uint8]], masks: dict[str, NDArray[np.bool_]] | None) -> tuple[Refinement, float] | None:
-        """The best refined hypothesis and its silhouette IoU, or None when no object is seen in both images."""
+    def detections(self, rectified: dict[str, NDArray[np.uint8]], masks: dict[str, NDArray[np.bool_]] | None) -> Iterator[Detection]:
+        """The best refined hypothesis at each evidence level in turn (lazily: the caller stops at one it accepts)."""
         w, h = self.optimizer.size
         full = (0, 0, w, h)
-        evidence = {
-            side: EvidenceImage.of(self.evidence.probability(side, image, None), full, None if masks is None else masks[side], self.evidence.edge_bias_px)
-            for side, image in rectified.items()
-        }
-        blobs = {side: largest_blob(ev.probability > 0.5, self.params.min_area_px) for side, ev in evidence.items()}
-        if blobs["left"] is None or blobs["right"] is None:
-            return None
+        probability = {side: self.evidence.probability(side, image, None) for side, image in rectified.items()}
+        first_area: dict[str, int] = {}
+        for level in self.params.levels:
+            evidence = {
+                side: EvidenceImage.of(raise_level(p, level), full, None if masks is None else masks[side], self.evidence.edge_bias_px)
+                for side, p in probability.items()
+            }
+            blobs = {side: largest_blob(ev.probability > 0.5, self.params.min_area_px) for side, ev in evidence.items()}
+            if blobs["left"] is None or blobs["right"] is None:
+                return  # a higher level only shrinks the blobs
+            if first_area and all(blobs[s].area > self.params.same_blob_ratio * first_area[s] for s in blobs):
+                continue  # the core is the whole blob: nothing new to try at this level
+            first_area = first_area or {s: b.area for s, b in blobs.items()}
+            refined, _ = self._best_hypothesis(evidence, blobs)
+            yield Detection(refined, self.evidence if level == 0.5 else CoreEvidence(self.evidence, level))
+
+    def _best_hypothesis(self, evidence: dict[str, EvidenceImage], blobs: dict[str, Blob]) -> tuple[Refinement, float]:
+        """Place the body from the blobs' disparity and direction, refine every orientation hypothesis, keep the best."""
         P = self.optimizer.projections["left"]
         f, cx, cy = P[0, 0], P[0, 2], P[1, 2]
         baseline = -self.optimizer.projections["right"][0, 3] / f

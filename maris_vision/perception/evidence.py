@@ -154,3 +154,28 @@ class FusedEvidence(Evidence):
     def reset(self) -> None:
         """Forget the histograms."""
         self.histograms.reset()
+
+
+class CoreEvidence(Evidence):
+    """Another evidence with its object level raised: probability `level` maps to 0.5 (piecewise linear).
+
+    The network sometimes spreads a weaker object probability over the lit seabed next to the object
+    (turbid water, moving light). At the usual 0.5 level the object's blob and that bleed merge;
+    at a higher level only the confident core remains, which detection can lock onto.
+    """
+
+    def __init__(self, evidence: Evidence, level: float):
+        if not 0.0 < level < 1.0:
+            raise ValueError(f"evidence level must be in (0, 1), got {level}")
+        self.evidence, self.level = evidence, level
+        self.edge_bias_px = evidence.edge_bias_px
+
+    def probability(self, side: str, rgb: NDArray[np.uint8], roi: Roi | None = None) -> NDArray[np.float32]:
+        """The wrapped probability, rescaled so that `level` becomes 0.5."""
+        return raise_level(self.evidence.probability(side, rgb, roi), self.level)
+
+
+def raise_level(probability: NDArray[np.float32], level: float) -> NDArray[np.float32]:
+    """Piecewise-linear map of [0, level, 1] onto [0, 0.5, 1] (identity for level 0.5)."""
+    p = np.asarray(probability, np.float32)
+    return np.where(p < level, 0.5 * p / level, 0.5 + 0.5 * (p - level) / (1.0 - level)).astype(np.float32)

@@ -183,15 +183,20 @@ class Tracker:
         return max(float(np.min(z)) - margin, 0.1), float(np.max(z)) + margin
 
     def _detect(self, rectified, masks, clock: _Clock, timings: dict[str, float]) -> PoseEstimate:
-        """Search the whole frame; on success the estimate is judged like a tracked one."""
-        found = self.detector.detect(rectified, masks)
+        """Search the whole frame, level by level until a detection passes; the best is judged like a tracked estimate."""
+        best = None
+        for found in self.detector.detections(rectified, masks):
+            evidence = self._evidence(rectified, masks, self._rois(found.refinement.T_rect_obj), found.evidence)
+            iou = min(silhouette_iou(found.refinement.contours[side].silhouette, evidence[side]) for side in SIDES)
+            if best is None or iou > best[2]:
+                best = (found, evidence, iou)
+            if iou >= self.config.accept_iou:
+                break
         clock.lap("detect")
-        if found is None:
+        if best is None:
             return self._estimate(self.state, 0.0, timings, "object not found in both images")
-        refined, _ = found
-        evidence = self._evidence(rectified, masks, self._rois(refined.T_rect_obj), self.detector.evidence)
-        clock.lap("evidence")
-        estimate = self._judge(refined, evidence, rectified, masks, timings, fallback=None)
+        found, evidence, _ = best
+        estimate = self._judge(found.refinement, evidence, rectified, masks, timings, fallback=None)
         clock.lap("judge")
         return self._with_total(estimate)
 

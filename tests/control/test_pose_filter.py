@@ -44,17 +44,67 @@ def test_end_for_end_flip_does_not_corrupt_the_estimate(pipe_filter):
     np.testing.assert_allclose(pipe_filter.T_world_obj[:3, 3], T_OBJ[:3, 3], atol=1e-9)
 
 
+def _moved(dx):
+    T = T_OBJ.copy()
+    T[:3, 3] += [dx, 0, 0]
+    return T
+
+
 def test_a_single_jump_is_gated_but_a_persistent_one_replaces_the_estimate(pipe_filter):
     pipe_filter.update(0.0, _m(0.0))
-    moved = T_OBJ.copy()
-    moved[:3, 3] += [0.5, 0, 0]
-    assert "jump" in pipe_filter.update(0.1, _m(0.1, moved))
-    assert np.allclose(pipe_filter.T_world_obj, T_OBJ)
-    pipe_filter.update(0.2, _m(0.2, moved))
-    assert pipe_filter.update(0.3, _m(0.3, moved)) is None
+    moved = _moved(0.5)
+    jumps = pipe_filter.params.jumps_to_reset
+    for k in range(1, jumps):
+        assert "jump" in pipe_filter.update(0.1 * k, _m(0.1 * k, moved))
+        assert np.allclose(pipe_filter.T_world_obj, T_OBJ)
+    assert pipe_filter.update(0.1 * jumps, _m(0.1 * jumps, moved)) is None
     np.testing.assert_allclose(pipe_filter.T_world_obj[:3, 3], moved[:3, 3], atol=1e-9)
+
+
+def test_scattered_jumps_never_replace_the_estimate(pipe_filter):
+    pipe_filter.update(0.0, _m(0.0))
+    for k in range(1, 30):  # wrong locks all over the place, each far from the one before
+        assert "jump" in pipe_filter.update(0.1 * k, _m(0.1 * k, _moved(0.5 + 0.3 * (k % 3))))
+    assert np.allclose(pipe_filter.T_world_obj, T_OBJ)
 
 
 def test_target_lost_after_a_gap(pipe_filter):
     pipe_filter.update(0.0, _m(0.0))
     assert not pipe_filter.lost(2.9) and pipe_filter.lost(3.1)
+
+
+def _confirm(pipe_filter, T=T_OBJ):
+    n = pipe_filter.params.confirmed_after
+    for k in range(n):
+        pipe_filter.update(0.1 * k, _m(0.1 * k, T))
+    assert pipe_filter.confirmed
+    return 0.1 * (n - 1)
+
+
+def test_a_confirmed_estimate_outlasts_a_longer_gap_but_not_broken_data(pipe_filter):
+    params = pipe_filter.params
+    last = _confirm(pipe_filter)
+    gap = last + params.lost_after_s + 1.0
+    assert "tracker lost" in pipe_filter.update(gap, _m(gap, state="lost"))  # the hand hides the object
+    assert not pipe_filter.lost(gap) and pipe_filter.fault(gap) is None
+    assert pipe_filter.lost(last + params.confirmed_lost_after_s + 0.1)
+    assert "non-finite" in pipe_filter.update(gap, _m(gap, np.full((4, 4), np.nan)))
+    assert "non-finite" in pipe_filter.fault(gap)  # a broken source stops the approach after the short timeout
+
+
+def test_a_track_sliding_off_a_confirmed_estimate_does_not_drag_it_along(pipe_filter):
+    t = _confirm(pipe_filter)
+    for k in range(1, 200):  # 6 cm/s at 10 Hz, for 20 s
+        t += 0.1
+        pipe_filter.update(t, _m(t, _moved(0.006 * k)))
+    assert np.linalg.norm(pipe_filter.T_world_obj[:3, 3] - T_OBJ[:3, 3]) < 0.03
+
+
+def test_a_confirmed_estimate_is_replaced_by_a_long_run_of_agreeing_jumps(pipe_filter):
+    t = _confirm(pipe_filter)
+    n = pipe_filter.params.confirmed_jumps_to_reset
+    for k in range(1, n):
+        assert "jump" in pipe_filter.update(t + 0.1 * k, _m(t + 0.1 * k, _moved(0.5)))
+    assert pipe_filter.update(t + 0.1 * n, _m(t + 0.1 * n, _moved(0.5))) is None
+    np.testing.assert_allclose(pipe_filter.T_world_obj[:3, 3], _moved(0.5)[:3, 3], atol=1e-9)
+    assert not pipe_filter.confirmed

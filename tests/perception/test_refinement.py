@@ -151,3 +151,12 @@ def test_covariance_reports_the_unobservable_spin_as_unconstrained(pipe):
     spin_var = axis_cam @ cov[3:, 3:] @ axis_cam
     assert spin_var > 0.5 * UNCONSTRAINED_ROTATION_VAR
     assert np.sqrt(np.max(np.linalg.eigvalsh(cov[:3, :3]))) < 0.01  # position is known to better than 1 cm
+
+
+def test_refinement_from_a_pose_outside_the_view_or_at_the_camera_stays_finite(pipe):
+    optimizer = Optimizer(pipe, PROJECTIONS, RIG.size, UNBIASED)
+    evidence = _evidence(pipe, _pose())
+    for T in (make_T(np.eye(3), [25.0, 0.0, 1.0]), make_T(np.eye(3), [0.0, 0.0, 0.12])):
+        refined = optimizer.refine(T, evidence)
+        assert np.all(np.isfinite(refined.T_rect_obj))
+        assert (refined.T_rect_obj[:3, :3] @ pipe.centre + refined.T_rect_obj[:3, 3])[2] >= optimizer.params.min_depth_m

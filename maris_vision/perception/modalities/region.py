@@ -87,6 +87,8 @@ class RegionModality:
     def fit_lines(self, uv: NDArray[np.float64], normals: NDArray[np.float64], evidence: EvidenceImage, step_px: float) -> LineFit:
         """Fit the step on the lines through `uv` along `normals`, samples `step_px` apart."""
         p = self.params
+        if len(uv) == 0:  # the body projects outside the image: no lines
+            return LineFit(np.zeros(0, np.int64), np.zeros(0), np.zeros(0))
         coords = uv[:, None, :] + (self._steps[None, :, None] * step_px) * normals[:, None, :]
         mapx = (coords[..., 0] - evidence.x0).astype(np.float32)
         mapy = (coords[..., 1] - evidence.y0).astype(np.float32)

@@ -1,0 +1,77 @@
+"""Detection from nothing: the object's blob locks the refinement; a bleed of weaker probability is cut off at a higher level."""
+
+import numpy as np
+import pytest
+
+from maris_vision.geometry import make_T, rotation_about_axis
+from maris_vision.objects import load_object
+from maris_vision.paths import DEFAULT_RIG
+from maris_vision.perception.body import Body
+from maris_vision.perception.detector import Detector, DetectorParams
+from maris_vision.perception.evidence import CoreEvidence, Evidence, raise_level
+from maris_vision.perception.modalities.region import EvidenceImage, RegionModality, RegionParams
+from maris_vision.perception.optimizer import Optimizer
+from maris_vision.perception.quality import silhouette_iou
+from maris_vision.rig import StereoRig
+
+RIG = StereoRig.load(DEFAULT_RIG)
+PROJECTIONS = {"left": RIG.P1, "right": RIG.P2}
+# The pipe lying on the seabed 1.7 m ahead, seen from above and in front.
+T_TRUE = make_T(rotation_about_axis([1.0, 0.0, 0.0], -0.6) @ rotation_about_axis([0.0, 1.0, 0.0], np.pi / 2 + 0.25), [0.05, 0.05, 1.7])
+
+
+class PaintedEvidence(Evidence):
+    """Fixed probability images: the true silhouette at 0.97 and, with a bleed, a block of 0.7 below it."""
+
+    def __init__(self, body: Body, bleed: bool):
+        self.images = {}
+        for side, P in PROJECTIONS.items():
+            sil = body.silhouette(T_TRUE, P, RIG.size) > 0
+            prob = np.where(sil, 0.97, 0.03).astype(np.float32)
+            if bleed:
+                ys, xs = np.nonzero(sil)
+                block = np.zeros_like(sil)
+                block[ys.max() - 5 : ys.max() + 90, xs.min() + 40 : xs.max() - 40] = True
+                prob[block & ~sil] = 0.7
+            self.images[side] = prob
+
+    def probability(self, side, rgb, roi=None):
+        x0, y0, x1, y1 = roi or (0, 0, *RIG.size)
+        return self.images[side][y0:y1, x0:x1]
+
+
+@pytest.fixture(scope="module")
+def pipe() -> Body:
+    return Body(load_object("pipe_orange"))
+
+
+def _detections(body: Body, bleed: bool, levels: tuple[float, ...]):
+    evidence = PaintedEvidence(body, bleed)
+    optimizer = Optimizer(body, PROJECTIONS, RIG.size, RegionModality(RegionParams(edge_bias_px=0.0)))
+    detector = Detector(body, optimizer, evidence, DetectorParams(levels=levels))
+    blank = {side: np.zeros((RIG.size[1], RIG.size[0], 3), np.uint8) for side in PROJECTIONS}
+    return list(detector.detections(blank, None))
+
+
+def test_raise_level_maps_the_level_to_one_half():
+    p = np.array([0.0, 0.425, 0.85, 0.925, 1.0], np.float32)
+    np.testing.assert_allclose(raise_level(p, 0.85), [0.0, 0.25, 0.5, 0.75, 1.0], atol=1e-6)
+    np.testing.assert_allclose(raise_level(p, 0.5), p, atol=1e-6)
+    with pytest.raises(ValueError, match="level"):
+        CoreEvidence(PaintedEvidence.__new__(PaintedEvidence), 1.0)
+
+
+def test_a_clean_blob_is_found_at_the_first_level_and_higher_levels_add_nothing(pipe):
+    found = _detections(pipe, bleed=False, levels=(0.5, 0.85))
+    assert len(found) == 1  # the core is the whole blob
+    assert np.linalg.norm(found[0].refinement.T_rect_obj[:3, 3] - T_TRUE[:3, 3]) < 0.02
+
+
+def test_a_bleed_merged_with_the_blob_is_cut_off_at_a_higher_level(pipe):
+    base, core = _detections(pipe, bleed=True, levels=(0.5, 0.85))
+    assert isinstance(core.evidence, CoreEvidence) and core.evidence.level == 0.85
+    errors = [np.linalg.norm(d.refinement.T_rect_obj[:3, 3] - T_TRUE[:3, 3]) for d in (base, core)]
+    assert errors[1] < 0.02 < errors[0]
+    full = (0, 0, *RIG.size)
+    judged = EvidenceImage.of(core.evidence.probability("left", None, full), full, None)
+    assert silhouette_iou(core.refinement.contours["left"].silhouette, judged) > 0.8
