@@ -326,8 +326,11 @@ def arm_mask_section(repeats: int = 300) -> str:
 SECTIONS = ("dataset", "tracker", "rendering", "calibration", "arm_mask", "service", "service_soak", "tpc", "grasp_truth", "grasp")
 
 
-def run(out: Path, frames: int = 40, only: tuple[str, ...] = SECTIONS, grasp_trials: int = GRASP_TRIALS) -> None:
-    """Measure and write the benchmark sections of the page (all, or those named in `only`)."""
+def run(out: Path, frames: int = 40, only: tuple[str, ...] = SECTIONS, grasp_trials: int = GRASP_TRIALS, grasp_dir: Path | None = None) -> None:
+    """Measure and write the benchmark sections of the page (all, or those named in `only`).
+
+    `grasp_dir` keeps the grasp trials' records (one folder per pose source) and resumes an interrupted run from them.
+    """
     unknown = set(only) - set(SECTIONS)
     if unknown:
         raise MarisError(f"unknown bench sections {sorted(unknown)}; known: {list(SECTIONS)}")
@@ -350,7 +353,7 @@ def run(out: Path, frames: int = 40, only: tuple[str, ...] = SECTIONS, grasp_tri
     if "tpc" in only:
         write_section(out, "tpc", tpc_section(machine_description()))
     if "grasp_truth" in only:
-        write_section(out, "grasp_truth", grasp_section(machine_description(), "truth", grasp_trials))
+        write_section(out, "grasp_truth", grasp_section(machine_description(), "truth", grasp_trials, out_dir=grasp_dir))
     if "grasp" in only:
-        write_section(out, "grasp", grasp_section(machine_description(), "service", grasp_trials))
+        write_section(out, "grasp", grasp_section(machine_description(), "service", grasp_trials, out_dir=grasp_dir))
     log.info("wrote %s", out)

@@ -47,18 +47,23 @@ def _s(value: float | None) -> str:
     return "-" if value is None else f"{value:.1f} s"
 
 
-def grasp_section(machine: str, pose_source: str, trials: int = GRASP_TRIALS, workers: int | None = None) -> str:
-    """`trials` randomised trials with poses from `pose_source` (service or truth)."""
+def grasp_section(machine: str, pose_source: str, trials: int = GRASP_TRIALS, workers: int | None = None, out_dir: Path | None = None) -> str:
+    """`trials` randomised trials with poses from `pose_source` (service or truth); in `out_dir`/`pose_source`, resumed, if given."""
     workers = workers or max(1, (os.cpu_count() or 1))
-    with tempfile.TemporaryDirectory() as tmp:
-        summary = run_trials(trials, GRASP_SEED, "random", Path(tmp), pose_source=pose_source, workers=workers)
+    if out_dir is None:
+        with tempfile.TemporaryDirectory() as tmp:
+            summary = run_trials(trials, GRASP_SEED, "random", Path(tmp), pose_source=pose_source, workers=workers)
+    else:
+        summary = run_trials(trials, GRASP_SEED, "random", Path(out_dir) / pose_source, pose_source=pose_source, workers=workers, resume=True)
     target = "95 % (MARIS pool trials: 70 %)" if pose_source == "service" else "98 %"
     title = "vision through the pose service" if pose_source == "service" else "ground-truth poses (the reference case)"
+    kept = f" --grasp-dir {out_dir}" if out_dir is not None else ""
+    resumed = f" --out {Path(out_dir) / pose_source} --resume" if out_dir is not None else ""
     return "\n".join([
         f"## Closed-loop grasps, {title}",
         "",
-        f"Command: `make bench` (`maris bench --only grasp{'' if pose_source == 'service' else '_truth'}`; the same as "
-        f"`maris grasp --trials {trials} --seed {GRASP_SEED} --water random --pose-source {pose_source} --workers {workers}`), "
+        f"Command: `make bench` (`maris bench --only grasp{'' if pose_source == 'service' else '_truth'}{kept}`; the same as "
+        f"`maris grasp --trials {trials} --seed {GRASP_SEED} --water random --pose-source {pose_source} --workers {workers}{resumed}`), "
         f"{datetime.date.today().isoformat()}; {machine}. Target: success >= {target}, zero joint-limit violations and seabed "
         "collisions, roll/pitch within 5 deg during the approach.",
         "",

@@ -111,7 +111,7 @@ def _track(args: argparse.Namespace) -> None:
 def _bench(args: argparse.Namespace) -> None:
     from maris_vision import bench
 
-    bench.run(Path(args.out), frames=args.frames, only=tuple(args.only or bench.SECTIONS), grasp_trials=args.grasp_trials)
+    bench.run(Path(args.out), frames=args.frames, only=tuple(args.only or bench.SECTIONS), grasp_trials=args.grasp_trials, grasp_dir=args.grasp_dir)
 
 
 def seed_type(text: str) -> int:
@@ -182,7 +182,8 @@ def _grasp(args: argparse.Namespace) -> None:
     from maris_vision.sim.trials import run_trials
 
     summary = run_trials(args.trials, args.seed, args.water, args.out, pose_source=args.pose_source, video=args.video,
-                         workers=args.workers, ray_address=args.ray, current_max_m_s=args.current, default_scene=args.default_scene)  # fmt: skip
+                         workers=args.workers, ray_address=args.ray, current_max_m_s=args.current, default_scene=args.default_scene,
+                         resume=args.resume)  # fmt: skip
     t = summary["time_to_grasp_s"]
     mean = "-" if t["mean"] is None else f"{t['mean']:.1f} s"
     print(f"{summary['trials']} trials: success {100 * summary['success_rate']:.1f} %, mean time to grasp {mean}; "
@@ -301,6 +302,7 @@ def build_parser() -> argparse.ArgumentParser:
     grasp.add_argument("--default-scene", action="store_true", help="one trial on the default scene (the orange pipe in the middle of the view)")
     grasp.add_argument("--workers", type=int, default=1, help="trial processes (one per core)")
     grasp.add_argument("--ray", metavar="ADDRESS", help="run trials on a Ray cluster (an address, 'auto', or 'local')")
+    grasp.add_argument("--resume", action="store_true", help="keep the trials an earlier, interrupted run left in --out (same spec and pose source)")
     grasp.set_defaults(func=_grasp)
 
     bench = sub.add_parser("bench", help="measure the project's figures and write docs/benchmarks.md")
@@ -308,6 +310,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--frames", type=int, default=40)
     bench.add_argument("--only", nargs="+", metavar="SECTION", help="measure only these sections (dataset, tracker, rendering, calibration, arm_mask, service, service_soak, tpc, grasp_truth, grasp)")
     bench.add_argument("--grasp-trials", type=int, default=100, help="trials in each grasp section")
+    bench.add_argument("--grasp-dir", type=Path, help="keep the grasp trials' records here and resume from those an interrupted run left")
     bench.set_defaults(func=_bench)
     return parser
 

@@ -4,7 +4,7 @@ Each trial is drawn from (seed, index) by `sample_trial`, so the same command gi
 trials on any number of workers. Workers are processes (each keeps its own pose source: one pose
 service per worker with `--pose-source service`), or Ray tasks with `--ray ADDRESS`. Every trial's
 record and time series are written as soon as it ends (`trials/NNN.json`), so nothing is lost if a
-run is interrupted; `summary.json` and `report.md` (with plots) come at the end.
+run is interrupted (`resume` continues it); `summary.json` and `report.md` (with plots) come at the end.
 """
 
 from __future__ import annotations
@@ -100,9 +100,25 @@ def _on_ray(address: str, specs: list[TrialSpec], pose_source: str, out: Path, v
         yield ray.get(done[0])
 
 
+def finished_trial(out: Path, spec: TrialSpec, pose_source: str) -> dict | None:
+    """The result of this very trial (same spec and pose source) left in `out` by an earlier run, or None."""
+    path = Path(out) / "trials" / f"{spec.index:03d}.json"
+    try:
+        result = json.loads(path.read_text())
+        record = result["record"]
+    except (OSError, ValueError, KeyError, TypeError):  # absent, or cut short when that run was stopped
+        return None
+    same_spec = record.get("spec") == json.loads(json.dumps(asdict(spec)))  # through JSON: tuples become lists
+    return result if same_spec and record.get("pose_source") == pose_source else None
+
+
 def run_trials(trials: int, seed: int, water: str, out: Path, pose_source: str = "service", video: bool = False,
-               workers: int = 1, ray_address: str | None = None, current_max_m_s: float = 0.3, default_scene: bool = False) -> dict:  # fmt: skip
-    """Run `trials` randomised trials; write summary.json and report.md in `out`; return the summary."""
+               workers: int = 1, ray_address: str | None = None, current_max_m_s: float = 0.3, default_scene: bool = False,
+               resume: bool = False) -> dict:  # fmt: skip
+    """Run `trials` randomised trials; write summary.json and report.md in `out`; return the summary.
+
+    With `resume`, trials whose results an earlier run into `out` left (the same spec and pose source) are kept, not rerun.
+    """
     if trials < 1:
         raise MarisError(f"--trials must be at least 1, got {trials}")
     if pose_source not in POSE_SOURCES:
@@ -117,9 +133,13 @@ def run_trials(trials: int, seed: int, water: str, out: Path, pose_source: str =
         specs = [default_scene_trial(seed, water, current_max_m_s)]
     else:
         specs = [sample_trial(seed, i, water, current_max_m_s) for i in range(trials)]
-    runs = _on_ray(ray_address, specs, pose_source, out, video) if ray_address else _in_processes(specs, pose_source, out, video, workers)
-    results = []
-    for result in tqdm(runs, total=len(specs), desc="grasp trials", unit="trial"):
+    results = [r for r in (finished_trial(out, spec, pose_source) for spec in specs) if r is not None] if resume else []
+    kept = {r["record"]["spec"]["index"] for r in results}
+    specs_left = [spec for spec in specs if spec.index not in kept]
+    if resume:
+        log.info("resuming in %s: %d of %d trials already finished", out, len(kept), len(specs))
+    runs = _on_ray(ray_address, specs_left, pose_source, out, video) if ray_address else _in_processes(specs_left, pose_source, out, video, workers)
+    for result in tqdm(runs, total=len(specs_left), desc="grasp trials", unit="trial"):
         record = result["record"]
         log.info("trial %d: %s %s", record["spec"]["index"], "success" if record["success"] else "failure", record["reason"])
         results.append(result)

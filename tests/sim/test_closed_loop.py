@@ -11,6 +11,7 @@ import pytest
 from maris_vision.sim.grasp_controller import HOLD_STATION, GraspController
 from maris_vision.sim.grasp_trial import GraspTrial, default_scene_trial, sample_trial
 from maris_vision.sim.pose_sources import ServicePoses, TruthPoses, VisionAnswer
+from maris_vision.sim.trials import finished_trial
 
 
 def _run(spec, source, render=False):
@@ -100,6 +101,28 @@ def test_grasp_command_writes_summary_and_report_and_is_deterministic(tmp_path):
         assert {"success_rate", "time_to_grasp_s", "records"} <= set(summary) and len(summary["records"]) == 2
         assert (out / "report.md").is_file() and (out / "trajectories.png").is_file() and (out / "pose_error.png").is_file()
     assert runs[0]["records"] == runs[1]["records"]
+
+
+def test_an_interrupted_grasp_run_resumes_from_the_trials_it_left(tmp_path):
+    def grasp(trials: int, *extra: str) -> dict:
+        result = subprocess.run([sys.executable, "-m", "maris_vision.cli", "grasp", "--trials", str(trials), "--seed", "3", "--pose-source", "truth",
+                                 "--out", str(tmp_path), *extra], capture_output=True, text=True, timeout=600, check=False)  # fmt: skip
+        assert result.returncode == 0, result.stderr[-2000:]
+        return json.loads((tmp_path / "summary.json").read_text())
+
+    grasp(2)
+    kept = tmp_path / "trials" / "000.json"
+    result = json.loads(kept.read_text())
+    result["record"]["reason"] = "left by the earlier run"
+    kept.write_text(json.dumps(result))
+    (tmp_path / "trials" / "001.json").write_text('{"record": {"spec"')  # cut short when that run was stopped
+    summary = grasp(3, "--resume")
+    assert [r["spec"]["index"] for r in summary["records"]] == [0, 1, 2]
+    assert summary["records"][0]["reason"] == "left by the earlier run"  # kept, not rerun
+    assert summary["records"][1]["success"] and summary["records"][2]["success"]  # the broken record was rerun
+    assert grasp(1)["records"][0]["reason"] == ""  # without --resume every trial runs again
+    other = finished_trial(tmp_path, sample_trial(4, 0, "random"), "truth")
+    assert other is None  # another seed's trial 0 is not this one
 
 
 def test_bad_arguments_are_one_line_errors(tmp_path):
