@@ -68,8 +68,14 @@ class Body:
         self._fill = _decimated(self.vertices, self.faces, FILL_TRIANGLES)
         lo, hi = self.vertices.min(axis=0), self.vertices.max(axis=0)
         self.centre = 0.5 * (lo + hi)
+        self.corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])  # bounding box
+
         self.diameter_m = float(model.diameter_m)
         self.symmetry_axes = [np.asarray(s.axis, float) / np.linalg.norm(s.axis) for s in model.symmetries_continuous]
+
+    def nearest_depth(self, T_rect_obj: NDArray[np.float64]) -> float:
+        """A lower bound on the depth of the body's nearest point (its bounding box's nearest corner)."""
+        return float(np.min(self.corners @ T_rect_obj[2, :3] + T_rect_obj[2, 3]))
 
     def contour(
         self, T_rect_obj: NDArray[np.float64], P: NDArray[np.float64], size: tuple[int, int],
@@ -83,8 +89,10 @@ class Body:
         silhouette = self.silhouette(T_rect_obj, P, size)
         outline = self.edges[front[self.edge_faces[:, 0]] != front[self.edge_faces[:, 1]]]
         a, b = uv_vertices[outline[:, 0]], uv_vertices[outline[:, 1]]
-        lengths = np.linalg.norm(b - a, axis=1)
-        counts = np.maximum(1, np.round(lengths / spacing_px).astype(int))
+        lengths = np.nan_to_num(np.linalg.norm(b - a, axis=1), nan=0.0)
+        # An edge passing near the camera plane projects enormous (or infinite): sampling it every
+        # `spacing_px` would allocate without bound. No edge needs more samples than the image's perimeter.
+        counts = np.clip(np.round(lengths / spacing_px), 1, 2 * sum(size) / spacing_px).astype(int)
         edge = np.repeat(np.arange(len(outline)), counts)
         frac = (np.arange(len(edge)) - np.repeat(np.cumsum(counts) - counts, counts) + 0.5) / counts[edge]
         uv = a[edge] + frac[:, None] * (b - a)[edge]

@@ -88,11 +88,16 @@ class Detector:
             if first_area and all(blobs[s].area > self.params.same_blob_ratio * first_area[s] for s in blobs):
                 continue  # the core is the whole blob: nothing new to try at this level
             first_area = first_area or {s: b.area for s, b in blobs.items()}
-            refined, _ = self._best_hypothesis(evidence, blobs)
+            refined = self._best_hypothesis(evidence, blobs)
+            if refined is None:
+                continue
             yield Detection(refined, self.evidence if level == 0.5 else CoreEvidence(self.evidence, level))
 
-    def _best_hypothesis(self, evidence: dict[str, EvidenceImage], blobs: dict[str, Blob]) -> tuple[Refinement, float]:
-        """Place the body from the blobs' disparity and direction, refine every orientation hypothesis, keep the best."""
+    def _best_hypothesis(self, evidence: dict[str, EvidenceImage], blobs: dict[str, Blob]) -> Refinement | None:
+        """Place the body from the blobs' disparity and direction, refine every orientation hypothesis, keep the best.
+
+        None when every hypothesis puts part of the body at or behind the camera (blobs too close together).
+        """
         P = self.optimizer.projections["left"]
         f, cx, cy = P[0, 0], P[0, 2], P[1, 2]
         baseline = -self.optimizer.projections["right"][0, 3] / f
@@ -106,13 +111,13 @@ class Detector:
         best: tuple[Refinement, float] | None = None
         for R in rotations:
             T = make_T(R, centre - R @ self.body.centre)
+            if self.body.nearest_depth(T) < self.optimizer.params.min_depth_m:
+                continue  # this tilt puts part of the body at or behind the camera
             refined = self.optimizer.refine(T, evidence, self.params.coarse_steps_px)
             score = min(silhouette_iou(refined.contours[side].silhouette, evidence[side]) for side in evidence)
             if best is None or score > best[1]:
                 best = (refined, score)
-        assert best is not None
-        final = self.optimizer.refine(best[0].T_rect_obj, evidence)
-        return final, min(silhouette_iou(final.contours[side].silhouette, evidence[side]) for side in evidence)
+        return None if best is None else self.optimizer.refine(best[0].T_rect_obj, evidence)
 
     def _orientations(self, ray: NDArray[np.float64], image_direction: NDArray[np.float64]) -> list[NDArray[np.float64]]:
         """Rotations that lay the model's long axis along the blob's image direction, per sign, tilt and roll."""

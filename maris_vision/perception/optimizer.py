@@ -42,7 +42,7 @@ class OptimizerParams:
     depth_gates_m: tuple[float, ...] = (0.05, 0.03, 0.02, 0.015, 0.01)  # depth partners farther are dropped
     max_rotation_step: float = 0.3  # rad per iteration
     max_translation_step: float = 0.1  # m per iteration
-    min_depth_m: float = 0.1  # a step that would bring the body's centre nearer the camera than this is not taken
+    min_depth_m: float = 0.1  # a step that would bring any of the body nearer the camera than this is not taken
 
 
 @dataclass
@@ -92,7 +92,7 @@ class Optimizer:
                 break
             xi = _clamp(np.linalg.solve(total.H + self.damping, total.g - self.damping @ moved), p.max_rotation_step, p.max_translation_step)
             T_next = T @ se3_exp(xi)
-            if (T_next[:3, :3] @ self.body.centre + T_next[:3, 3])[2] < p.min_depth_m:
+            if self.body.nearest_depth(T_next) < p.min_depth_m:
                 break  # diverging through the camera (a hypothesis far from any fit): projections would be meaningless
             T = T_next
             moved += xi

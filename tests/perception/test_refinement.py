@@ -160,3 +160,22 @@ def test_refinement_from_a_pose_outside_the_view_or_at_the_camera_stays_finite(p
         refined = optimizer.refine(T, evidence)
         assert np.all(np.isfinite(refined.T_rect_obj))
         assert (refined.T_rect_obj[:3, :3] @ pipe.centre + refined.T_rect_obj[:3, 3])[2] >= optimizer.params.min_depth_m
+
+
+def test_a_body_reaching_the_camera_plane_has_a_bounded_contour(pipe):
+    # The pipe pointing at the camera with its near end a hair in front of it: edges there project
+    # millions of pixels long, and sampling them every few pixels once took the service's memory.
+    import tracemalloc
+
+    from scipy.spatial.transform import Rotation
+
+    axis = pipe.symmetry_axes[0]
+    R = Rotation.align_vectors([[0.0, 0.2, 1.0]], [axis])[0].as_matrix()
+    T = make_T(R, np.zeros(3))
+    T[:3, 3] = [0.0, 0.0, 1e-7 - pipe.nearest_depth(T)]
+    assert pipe.nearest_depth(T) == pytest.approx(1e-7, abs=1e-9)
+    tracemalloc.start()
+    contour = pipe.contour(T, RIG.P1, RIG.size)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 200e6 and len(contour.uv) <= 200
