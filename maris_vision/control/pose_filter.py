@@ -92,14 +92,15 @@ class PoseFilter:
         T = measurement.T_world_cam @ measurement.T_cam_obj
         p, confirmed = self.params, self.confirmed
         gate, jumps_to_reset = (p.confirmed_gate_m, p.confirmed_jumps_to_reset) if confirmed else (p.gate_m, p.jumps_to_reset)
-        if self.T_world_obj is not None and np.linalg.norm(T[:3, 3] - self.T_world_obj[:3, 3]) > gate:
+        distance = None if self.T_world_obj is None else float(np.linalg.norm(T[:3, 3] - self.T_world_obj[:3, 3]))
+        if distance is not None and distance > gate:
             agrees = self._first_jump is not None and np.linalg.norm(T[:3, 3] - self._first_jump) <= p.jump_agreement_m
             if not agrees:
                 self._jumps, self._first_jump = 0, T[:3, 3].copy()
             self._jumps += 1
             if self._jumps < jumps_to_reset:
                 self.refused += 1
-                self.last_refusal = f"jump of {np.linalg.norm(T[:3, 3] - self.T_world_obj[:3, 3]):.2f} m from the estimate"
+                self.last_refusal = f"jump of {distance:.2f} m from the estimate"
                 return self.last_refusal
             log.info("object estimate replaced after %d consistent jumps", self._jumps)
             self.T_world_obj, self._support = None, 0
