@@ -78,6 +78,7 @@ class HistogramEvidence(Evidence):
     def __init__(self, bins: int = 16, band_px: int = 25, learning_rate: float = 0.3):
         self.bins, self.band_px, self.rate = bins, band_px, learning_rate
         self._shift = int(np.log2(256 // bins))
+        self._band_kernels = _ellipse_as_rectangles(band_px)
         self._posterior: dict[str, NDArray[np.float32]] = {}
 
     def probability(self, side: str, rgb: NDArray[np.uint8], roi: Roi | None = None) -> NDArray[np.float32]:
@@ -90,15 +91,14 @@ class HistogramEvidence(Evidence):
 
     def update(self, side: str, rgb: NDArray[np.uint8], silhouette: NDArray[np.uint8], excluded: NDArray[np.bool_] | None) -> None:
         """Foreground from inside the silhouette, background from a band around it (both within its box)."""
-        ys, xs = np.nonzero(silhouette)
-        if len(ys) < 50:
+        if cv2.countNonZero(silhouette) < 50:
             return
         h, w = silhouette.shape
         b = self.band_px
-        y0, y1, x0, x1 = max(0, ys.min() - b), min(h, ys.max() + b + 1), max(0, xs.min() - b), min(w, xs.max() + b + 1)
+        left, top, width, height = cv2.boundingRect(silhouette)
+        y0, y1, x0, x1 = max(0, top - b), min(h, top + height + b), max(0, left - b), min(w, left + width + b)
         sil = silhouette[y0:y1, x0:x1]
-        kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * b + 1,) * 2)
-        band = cv2.dilate(sil, kernel).astype(bool) & ~sil.astype(bool)
+        band = _dilate(sil, self._band_kernels).astype(bool) & ~sil.astype(bool)
         inside = sil.astype(bool)
         if excluded is not None:
             band &= ~excluded[y0:y1, x0:x1]
@@ -119,9 +119,30 @@ class HistogramEvidence(Evidence):
         """Forget both cameras' histograms."""
         self._posterior.clear()
 
-    def _bin_index(self, rgb: NDArray[np.uint8]) -> NDArray[np.int64]:
-        q = (rgb >> self._shift).astype(np.int64)
+    def _bin_index(self, rgb: NDArray[np.uint8]) -> NDArray[np.int32]:
+        q = (rgb >> self._shift).astype(np.int32)  # bins**3 <= 2**24: int32 holds every index, and is faster than int64
         return (q[..., 0] * self.bins + q[..., 1]) * self.bins + q[..., 2]
+
+
+def _ellipse_as_rectangles(radius: int) -> list[NDArray[np.uint8]]:
+    """OpenCV's elliptic structuring element of that radius as a union of centred rectangles.
+
+    Its rows are centred segments whose widths shrink away from the middle row, so the rows at
+    least w wide form one centred w x h rectangle for each width w that occurs. Dilating by each
+    rectangle (separable, fast) and taking the maximum is exactly the dilation by the ellipse, in
+    about half the time of OpenCV's dilation by the ellipse itself.
+    """
+    ellipse = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
+    widths = ellipse.sum(axis=1)
+    return [cv2.getStructuringElement(cv2.MORPH_RECT, (int(w), int(np.count_nonzero(widths >= w)))) for w in np.unique(widths)]
+
+
+def _dilate(mask: NDArray[np.uint8], rectangles: list[NDArray[np.uint8]]) -> NDArray[np.uint8]:
+    """`mask` dilated by the union of the centred `rectangles`."""
+    out = cv2.dilate(mask, rectangles[0])
+    for kernel in rectangles[1:]:
+        np.maximum(out, cv2.dilate(mask, kernel), out=out)
+    return out
 
 
 class FusedEvidence(Evidence):

@@ -58,7 +58,6 @@ class TrackerConfig:
     lost_after: int = 3  # consecutive rejected frames before the state is `lost`
     covariance_inflation: float = 4.0
     settle_frames: int = 3  # confidence ramps up over this many tracked frames after a detection
-    edge_offset_rate: float = 0.2  # how fast the running edge-offset estimate follows each frame's  # lines are not independent: their information is shared
     optimizer: OptimizerParams = field(default_factory=OptimizerParams)
 
 
