@@ -18,7 +18,9 @@ def _poses(client, n: int, timeout_s: float = 60.0) -> list:
 @pytest.mark.parametrize("kind", ["replay", "sim"])
 def test_source_frames_become_poses(kind, smoke, smoke_config):
     service = start_service(smoke_config)
-    source = ReplaySource(smoke, 0, rate_hz=5.0, loop=True) if kind == "replay" else SimSource("smoke", rate_hz=5.0)
+    # Both loop: the smoke scene has 3 frames, and a frame arriving while the tracker is busy
+    # replaces the waiting one (latest-frame-wins), so one pass may give fewer than 3 poses.
+    source = ReplaySource(smoke, 0, rate_hz=5.0, loop=True) if kind == "replay" else SimSource("smoke", rate_hz=5.0, loop=True)
     try:
         with connect(service) as client:
             source.start(service)
