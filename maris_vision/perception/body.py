@@ -21,6 +21,7 @@ from maris_vision.objects import ObjectModel
 
 _OUTSIDE_TEST_PX = 2.0  # how far off the edge the filled silhouette is probed to tell outer edges
 FILL_TRIANGLES = 1000  # the silhouette is filled from a mesh decimated to this size (one draw call each)
+FIXED_POINT_LIMIT = 2.0**30  # silhouette vertices beyond this (1/16 px units) are not drawn: int32 would wrap them
 
 
 @dataclass(frozen=True)
@@ -122,7 +123,12 @@ class Body:
         mask = np.zeros((h, w), np.uint8)
         # One call per triangle: fillPoly on a list uses the even-odd rule, and overlapping faces
         # (a vessel's inside seen through its mouth) would punch holes into the silhouette.
-        for triangle in np.round(uv[faces[front]] * 16).astype(np.int32):
+        triangles = np.round(uv[faces[front]] * 16)  # 1/16 px fixed point (shift=4)
+        # A triangle reaching the camera plane projects to coordinates int32 cannot hold (or NaN):
+        # cast, they would become arbitrary vertices. Such a pose is refused before refinement
+        # anyway (`min_depth_m`); its other triangles still draw.
+        drawable = np.all(np.abs(triangles) < FIXED_POINT_LIMIT, axis=(1, 2))
+        for triangle in triangles[drawable].astype(np.int32):
             cv2.fillConvexPoly(mask, triangle, 1, lineType=cv2.LINE_8, shift=4)
         return mask
 

@@ -162,6 +162,7 @@ def test_refinement_from_a_pose_outside_the_view_or_at_the_camera_stays_finite(p
         assert (refined.T_rect_obj[:3, :3] @ pipe.centre + refined.T_rect_obj[:3, 3])[2] >= optimizer.params.min_depth_m
 
 
+@pytest.mark.filterwarnings("error::RuntimeWarning")  # no NaN or wrapped int32 vertex reaches the rasteriser
 def test_a_body_reaching_the_camera_plane_has_a_bounded_contour(pipe):
     # The pipe pointing at the camera with its near end a hair in front of it: edges there project
     # millions of pixels long, and sampling them every few pixels once took the service's memory.
