@@ -70,7 +70,6 @@ class Body:
         lo, hi = self.vertices.min(axis=0), self.vertices.max(axis=0)
         self.centre = 0.5 * (lo + hi)
         self.corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])  # bounding box
-
         self.diameter_m = float(model.diameter_m)
         self.symmetry_axes = [np.asarray(s.axis, float) / np.linalg.norm(s.axis) for s in model.symmetries_continuous]
 

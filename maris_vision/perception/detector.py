@@ -111,7 +111,7 @@ class Detector:
         best: tuple[Refinement, float] | None = None
         for R in rotations:
             T = make_T(R, centre - R @ self.body.centre)
-            if self.body.nearest_depth(T) < self.optimizer.params.min_depth_m:
+            if self.optimizer.too_near_camera(T):
                 continue  # this tilt puts part of the body at or behind the camera
             refined = self.optimizer.refine(T, evidence, self.params.coarse_steps_px)
             score = min(silhouette_iou(refined.contours[side].silhouette, evidence[side]) for side in evidence)

@@ -92,11 +92,15 @@ class Optimizer:
                 break
             xi = _clamp(np.linalg.solve(total.H + self.damping, total.g - self.damping @ moved), p.max_rotation_step, p.max_translation_step)
             T_next = T @ se3_exp(xi)
-            if self.body.nearest_depth(T_next) < p.min_depth_m:
+            if self.too_near_camera(T_next):
                 break  # diverging through the camera (a hypothesis far from any fit): projections would be meaningless
             T = T_next
             moved += xi
         return Refinement(T, total, contours, lines)
+
+    def too_near_camera(self, T_rect_obj: NDArray[np.float64]) -> bool:
+        """True when part of the body (its bounding box) lies nearer the camera than `min_depth_m`, or behind it."""
+        return self.body.nearest_depth(T_rect_obj) < self.params.min_depth_m
 
 
 def _clamp(xi: NDArray[np.float64], max_rotation: float, max_translation: float) -> NDArray[np.float64]:
