@@ -76,9 +76,12 @@ class HistogramEvidence(Evidence):
     edge_bias_px = 0.0
 
     def __init__(self, bins: int = 16, band_px: int = 25, learning_rate: float = 0.3):
+        if bins not in (2, 4, 8, 16, 32):
+            raise ValueError(f"histogram bins per channel must be a power of two up to 32, got {bins}")
         self.bins, self.band_px, self.rate = bins, band_px, learning_rate
-        self._shift = int(np.log2(256 // bins))
-        self._band_kernels = _ellipse_as_rectangles(band_px)
+        self._bits = int(np.log2(bins))
+        self._shift = 8 - self._bits
+        self._band = EllipticDilation(band_px)
         self._posterior: dict[str, NDArray[np.float32]] = {}
 
     def probability(self, side: str, rgb: NDArray[np.uint8], roi: Roi | None = None) -> NDArray[np.float32]:
@@ -87,7 +90,7 @@ class HistogramEvidence(Evidence):
         posterior = self._posterior.get(side)
         if posterior is None:
             return np.full((y1 - y0, x1 - x0), 0.5, np.float32)
-        return posterior[self._bin_index(rgb[y0:y1, x0:x1])]
+        return np.take(posterior, self._bin_index(rgb[y0:y1, x0:x1]))
 
     def update(self, side: str, rgb: NDArray[np.uint8], silhouette: NDArray[np.uint8], excluded: NDArray[np.bool_] | None) -> None:
         """Foreground from inside the silhouette, background from a band around it (both within its box)."""
@@ -98,7 +101,7 @@ class HistogramEvidence(Evidence):
         left, top, width, height = cv2.boundingRect(silhouette)
         y0, y1, x0, x1 = max(0, top - b), min(h, top + height + b), max(0, left - b), min(w, left + width + b)
         sil = silhouette[y0:y1, x0:x1]
-        band = _dilate(sil, self._band_kernels).astype(bool) & ~sil.astype(bool)
+        band = self._band(sil).astype(bool) & ~sil.astype(bool)
         inside = sil.astype(bool)
         if excluded is not None:
             band &= ~excluded[y0:y1, x0:x1]
@@ -119,30 +122,48 @@ class HistogramEvidence(Evidence):
         """Forget both cameras' histograms."""
         self._posterior.clear()
 
-    def _bin_index(self, rgb: NDArray[np.uint8]) -> NDArray[np.int32]:
-        q = (rgb >> self._shift).astype(np.int32)  # bins**3 <= 2**24: int32 holds every index, and is faster than int64
-        return (q[..., 0] * self.bins + q[..., 1]) * self.bins + q[..., 2]
+    def _bin_index(self, rgb: NDArray[np.uint8]) -> NDArray[np.uint16]:
+        """Each pixel's colour bin, its channels' top bits side by side (bins**3 <= 2**15: uint16, the fastest)."""
+        q = rgb >> self._shift
+        index = q[..., 0].astype(np.uint16) << (2 * self._bits)
+        index |= q[..., 1].astype(np.uint16) << self._bits
+        index |= q[..., 2]
+        return index
 
 
-def _ellipse_as_rectangles(radius: int) -> list[NDArray[np.uint8]]:
-    """OpenCV's elliptic structuring element of that radius as a union of centred rectangles.
+class EllipticDilation:
+    """Binary dilation by OpenCV's elliptic structuring element of a radius, exact, in a few thin passes.
 
-    Its rows are centred segments whose widths shrink away from the middle row, so the rows at
-    least w wide form one centred w x h rectangle for each width w that occurs. Dilating by each
-    rectangle (separable, fast) and taking the maximum is exactly the dilation by the ellipse, in
-    about half the time of OpenCV's dilation by the ellipse itself.
+    The ellipse's rows are centred segments whose widths shrink away from the middle row, so it is
+    the union of centred rectangles w_k x h_k (for each width w_k that occurs, the rows at least that
+    wide), with h_k shrinking as w_k grows. Dilating by each and taking the maximum is exact but
+    costs the sum of all their sides per pixel; chaining them, the widths grow from one rectangle to
+    the next and the heights are shared (dilating by a then b rows is dilating by a + b - 1), which
+    costs about one width and one height: a quarter of the time of OpenCV's dilation by the ellipse.
     """
-    ellipse = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
-    widths = ellipse.sum(axis=1)
-    return [cv2.getStructuringElement(cv2.MORPH_RECT, (int(w), int(np.count_nonzero(widths >= w)))) for w in np.unique(widths)]
+
+    def __init__(self, radius: int):
+        ellipse = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1,) * 2)
+        row_widths = ellipse.sum(axis=1)
+        widths = [int(w) for w in np.unique(row_widths)]  # narrowest (tallest rectangle) first
+        heights = [int(np.count_nonzero(row_widths >= w)) for w in widths]
+        self._first = _line(widths[0], 1)
+        self._steps = [(_line(wider - w + 1, 1), _line(1, h - lower + 1)) for w, wider, h, lower in zip(widths, widths[1:], heights, heights[1:])]
+        self._last = _line(1, heights[-1])
+
+    def __call__(self, mask: NDArray[np.uint8]) -> NDArray[np.uint8]:
+        """`mask` dilated by the ellipse (pixels beyond the image border count as empty)."""
+        wide = cv2.dilate(mask, self._first)  # the narrowest rectangle's width
+        tall = wide  # the union so far, owing the rows the later, shorter rectangles still add
+        for widen, lengthen in self._steps:
+            wide = cv2.dilate(wide, widen)
+            tall = np.maximum(cv2.dilate(tall, lengthen), wide)
+        return cv2.dilate(tall, self._last)
 
 
-def _dilate(mask: NDArray[np.uint8], rectangles: list[NDArray[np.uint8]]) -> NDArray[np.uint8]:
-    """`mask` dilated by the union of the centred `rectangles`."""
-    out = cv2.dilate(mask, rectangles[0])
-    for kernel in rectangles[1:]:
-        np.maximum(out, cv2.dilate(mask, kernel), out=out)
-    return out
+def _line(width: int, height: int) -> NDArray[np.uint8]:
+    """A centred rectangular structuring element (odd sides)."""
+    return cv2.getStructuringElement(cv2.MORPH_RECT, (width, height))
 
 
 class FusedEvidence(Evidence):

@@ -83,6 +83,7 @@ class RegionModality:
         n = params.samples
         self._steps = np.arange(n) - (n - 1) / 2.0
         self._offsets = np.arange(params.offset_margin, n - params.offset_margin)
+        self._step_models: dict[float, NDArray[np.float32]] = {}
 
     def fit_lines(self, uv: NDArray[np.float64], normals: NDArray[np.float64], evidence: EvidenceImage, step_px: float) -> LineFit:
         """Fit the step on the lines through `uv` along `normals`, samples `step_px` apart."""
@@ -95,10 +96,13 @@ class RegionModality:
         prob = cv2.remap(evidence.probability, mapx, mapy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=UNINFORMATIVE)
         masked = cv2.remap(evidence.masked, mapx, mapy, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=1.0)
         usable = masked.mean(axis=1) <= p.max_masked_fraction
-        prob = np.clip(prob[usable].astype(np.float64), p.probability_clip, 1.0 - p.probability_clip)
-        slope = max(p.slope_px / step_px, 0.5)  # in samples: a coarse line cannot place the edge finer than a sample
-        h = 0.5 - 0.5 * np.tanh((self._steps[:, None] - self._steps[self._offsets][None, :]) / (2.0 * slope))
-        log_like = np.log((1.0 - prob)[:, :, None] + (2.0 * prob - 1.0)[:, :, None] * h[None]).sum(axis=1)
+        prob = np.clip(prob[usable], p.probability_clip, 1.0 - p.probability_clip)
+        h = self._step_model(step_px)
+        # The (lines x samples x offsets) logarithms are the modality's largest cost: in place and in
+        # float32, which loses nothing that matters in a sum of 21 of them.
+        like = (2.0 * prob - 1.0)[:, :, None] * h[None]
+        like += (1.0 - prob)[:, :, None]
+        log_like = np.log(like, out=like).sum(axis=1).astype(np.float64)
         log_like -= log_like.max(axis=1, keepdims=True)
         posterior = np.exp(log_like)
         posterior /= posterior.sum(axis=1, keepdims=True)
@@ -107,6 +111,15 @@ class RegionModality:
         variance = posterior @ d**2 - mean**2 + p.variance_floor_px2
         bias = p.edge_bias_px if evidence.edge_bias_px is None else evidence.edge_bias_px
         return LineFit(np.flatnonzero(usable), mean - bias, variance)
+
+    def _step_model(self, step_px: float) -> NDArray[np.float32]:
+        """h[sample, offset]: the smoothed step's object probability share at each sample for each edge offset."""
+        h = self._step_models.get(step_px)
+        if h is None:
+            slope = max(self.params.slope_px / step_px, 0.5)  # in samples: a coarse line cannot place the edge finer than a sample
+            h = (0.5 - 0.5 * np.tanh((self._steps[:, None] - self._steps[self._offsets][None, :]) / (2.0 * slope))).astype(np.float32)
+            self._step_models[step_px] = h
+        return h
 
     def equations(
         self, T_rect_obj: NDArray[np.float64], P: NDArray[np.float64], contour: Contour, evidence: EvidenceImage, step_px: float
