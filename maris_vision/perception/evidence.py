@@ -154,7 +154,7 @@ class EllipticDilation:
     def __call__(self, mask: NDArray[np.uint8]) -> NDArray[np.uint8]:
         """`mask` dilated by the ellipse (pixels beyond the image border count as empty)."""
         wide = cv2.dilate(mask, self._first)  # the narrowest rectangle's width
-        tall = wide  # the union so far, owing the rows the later, shorter rectangles still add
+        tall = wide  # dilated by the current rectangle's height, `tall` would be the union of the rectangles so far
         for widen, lengthen in self._steps:
             wide = cv2.dilate(wide, widen)
             tall = np.maximum(cv2.dilate(tall, lengthen), wide)
