@@ -30,8 +30,19 @@ def test_committed_rig_is_the_model_truth():
     assert abs(hfov - 60.0) < 0.1
     for side in ("left", "right"):
         info = yaml.safe_load((CALIB_DIR / f"maris_{side}.yaml").read_text())
-        assert info == yaml.safe_load(yaml.safe_dump(truth.camera_info(side)))
+        _assert_same_camera_info(info, yaml.safe_load(yaml.safe_dump(truth.camera_info(side))))
         assert info["distortion_model"] == "plumb_bob"
+
+
+def _assert_same_camera_info(committed: dict, truth: dict) -> None:
+    """Same fields and text; matrices equal to 1e-9 (OpenCV's rectification differs in the last digit between releases)."""
+    assert committed.keys() == truth.keys()
+    for key, value in committed.items():
+        if isinstance(value, dict) and "data" in value:
+            assert (value["rows"], value["cols"]) == (truth[key]["rows"], truth[key]["cols"]), key
+            np.testing.assert_allclose(value["data"], truth[key]["data"], rtol=0, atol=1e-9, err_msg=key)
+        else:
+            assert value == truth[key], key
 
 
 def test_save_load_round_trip(tmp_path):
