@@ -73,6 +73,17 @@ class Body:
         self.diameter_m = float(model.diameter_m)
         self.symmetry_axes = [np.asarray(s.axis, float) / np.linalg.norm(s.axis) for s in model.symmetries_continuous]
 
+    def outer_surface(self, tolerance_m: float = 0.001) -> NDArray[np.bool_]:
+        """Which surface samples lie on the convex hull (within `tolerance_m`).
+
+        A sample inside it (a pipe's bore, a vessel's inner wall) faces the camera but is hidden by
+        the outer wall, so stereo sees that wall there, not the sample: such a partner is always wrong."""
+        hull = trimesh.Trimesh(self.vertices, self.faces, process=False).convex_hull
+        normals = np.asarray(hull.face_normals)
+        offsets = np.einsum("ij,ij->i", normals, np.asarray(hull.triangles)[:, 0])
+        depth_inside = np.min(offsets[None, :] - self.surface_points @ normals.T, axis=1)  # to the nearest hull plane
+        return depth_inside <= tolerance_m
+
     def nearest_depth(self, T_rect_obj: NDArray[np.float64]) -> float:
         """A lower bound on the depth of the body's nearest point (its bounding box's nearest corner)."""
         return float(np.min(self.corners @ T_rect_obj[2, :3] + T_rect_obj[2, 3]))

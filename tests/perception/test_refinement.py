@@ -11,9 +11,11 @@ from maris_vision.geometry import make_T, rotation_about_axis, se3_exp, skew
 from maris_vision.objects import load_object
 from maris_vision.paths import DEFAULT_RIG
 from maris_vision.perception.body import Body, projection
+from maris_vision.perception.modalities.depth import DepthModality, DepthParams
 from maris_vision.perception.modalities.region import EvidenceImage, RegionModality, RegionParams
 from maris_vision.perception.optimizer import Optimizer
 from maris_vision.perception.quality import UNCONSTRAINED_ROTATION_VAR, covariance_cam, silhouette_iou
+from maris_vision.perception.roi_stereo import DisparityImage
 from maris_vision.rig import StereoRig
 
 RIG = StereoRig.load(DEFAULT_RIG)
@@ -180,3 +182,39 @@ def test_a_body_reaching_the_camera_plane_has_a_bounded_contour(pipe):
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     assert peak < 200e6 and len(contour.uv) <= 200
+
+
+def _true_disparity(body: Body, T: np.ndarray) -> DisparityImage:
+    """The left camera's exact disparity of the body at T (z-buffered dense surface samples), NaN off the body."""
+    points, _ = trimesh.sample.sample_surface(trimesh.Trimesh(body.vertices, body.faces), 200_000, seed=1)
+    X = points @ T[:3, :3].T + T[:3, 3]
+    uv = np.round(projection(RIG.P1, X)).astype(int)
+    w, h = RIG.size
+    inside = (uv[:, 0] >= 0) & (uv[:, 0] < w) & (uv[:, 1] >= 0) & (uv[:, 1] < h)
+    depth = np.full((h, w), np.inf)
+    np.minimum.at(depth, (uv[inside, 1], uv[inside, 0]), X[inside, 2])
+    disparity = np.where(np.isfinite(depth), RIG.P1[0, 0] * RIG.baseline_m / depth, np.nan)
+    return DisparityImage(disparity.astype(np.float32), 0, 0)
+
+
+def test_stereo_depth_pulls_a_prediction_centimetres_off_in_depth_back(pipe):
+    """Where the outline says nothing, stereo alone must recover the depth: its gate may not keep only what agrees with the start."""
+    T_true = _pose(1.2)
+    blank = {side: EvidenceImage.of(np.full((RIG.size[1], RIG.size[0]), 0.5, np.float32), (0, 0, *RIG.size), None) for side in PROJECTIONS}
+    depth = DepthModality(pipe, RIG.P1, RIG.baseline_m)
+    optimizer = Optimizer(pipe, PROJECTIONS, RIG.size, UNBIASED, depth)
+    start = make_T(T_true[:3, :3], T_true[:3, 3] * (1.0 - 0.03 / 1.2))  # 3 cm nearer along the line of sight
+    refined = optimizer.refine(start, blank, disparity=_true_disparity(pipe, T_true))
+    # Most of the way: the pose prior (about 3 cm) still holds a share against stereo's 5 px sigma.
+    # A gate narrowed to 1 cm left it 28 mm off.
+    assert abs(refined.T_rect_obj[2, 3] - T_true[2, 3]) < 0.012
+
+
+def test_a_hollow_bodys_inner_wall_is_no_depth_partner(pipe):
+    """Stereo sees the pipe's outer wall where its bore's samples project: only the convex hull's samples are partners."""
+    outer = pipe.outer_surface()
+    radius = np.hypot(pipe.surface_points[:, 0], pipe.surface_points[:, 1])
+    on_bore = radius < 0.0431  # the bore's radius is 43 mm, the wall's 50 mm
+    assert on_bore.any() and not np.any(outer & on_bore)
+    assert np.all(outer[~on_bore])  # the outer wall and the end faces stay
+    assert Body(load_object("can")).outer_surface().all()  # a closed convex body keeps every sample
