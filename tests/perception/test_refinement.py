@@ -205,9 +205,24 @@ def test_stereo_depth_pulls_a_prediction_centimetres_off_in_depth_back(pipe):
     optimizer = Optimizer(pipe, PROJECTIONS, RIG.size, UNBIASED, depth)
     start = make_T(T_true[:3, :3], T_true[:3, 3] * (1.0 - 0.03 / 1.2))  # 3 cm nearer along the line of sight
     refined = optimizer.refine(start, blank, disparity=_true_disparity(pipe, T_true))
-    # Most of the way: the pose prior (about 3 cm) still holds a share against stereo's 5 px sigma.
+    # Most of the way: the pose prior (about 3 cm) still holds a share against stereo's sigma.
     # A gate narrowed to 1 cm left it 28 mm off.
     assert abs(refined.T_rect_obj[2, 3] - T_true[2, 3]) < 0.012
+
+
+def test_stereo_that_spreads_is_trusted_less(pipe):
+    """Disparities scattered by 3 px (haze on a plain body) must carry far less information than exact ones."""
+    T = _pose(1.2)
+    exact = _true_disparity(pipe, T)
+    noise = np.random.default_rng(4).normal(0.0, 3.0, exact.disparity.shape).astype(np.float32)
+    scattered = DisparityImage(exact.disparity + noise, 0, 0)
+    depth = DepthModality(pipe, RIG.P1, RIG.baseline_m)
+    assert depth.params.disparity_sigma_px == 2.5 and depth.params.spread_factor == 2.5
+    along_sight = np.array([0, 0, 0, *(T[:3, 3] / np.linalg.norm(T[:3, 3]))])  # a translation along the line of sight
+    information = [along_sight @ depth.equations(T, d, 0.15).H @ along_sight for d in (exact, scattered)]
+    # Along the normals the 3 px scatter spreads the residuals by 1.6 px (the normals face the rays
+    # at an angle): sigma 2.5 x 1.6 = 4 px against the floor of 2.5 px, (2.5 / 4)^2 = 0.39.
+    assert 0.2 < information[1] / information[0] < 0.5
 
 
 def test_a_hollow_bodys_inner_wall_is_no_depth_partner(pipe):
