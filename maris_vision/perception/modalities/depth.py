@@ -34,6 +34,9 @@ class DepthParams:
     # clear scenes locked 75 -> 100 %. A fixed 2.5 px: 100 / 93.9 / 75.5 %, turbid median 9.6 mm.
     # A second set (test.yaml with seed 21): 100 -> 97.3 / 92.6 -> 91.6 / 96.8 -> 96.8 %, clear
     # median 3.7 -> 2.5 mm, coastal 5 cm / 5 deg 95.0 -> 97.1 %, coastal arm occlusion 57.9 -> 60.0 %.
+    # Worse: trained objects in turbid water (test_trained.yaml), 5 cm / 5 deg 75.8 -> 62.5 %. A box
+    # detected 52 deg off stays there for 24 frames; at 2x or 3x the spread (and before) it leaves
+    # by frame 6-10. Which weights escape that wrong minimum is chance; the detection is the fault.
     disparity_sigma_px: float = 2.5
     spread_factor: float = 2.5
     weight: float = 1.0  # scales this modality's information against the region modality's
