@@ -61,6 +61,16 @@ class ArmMasker:
             "right": (rig.R2 @ invert_T(rig.T_vehicle_cam_right)[:3], rig.P2[:, :3]),
         }
         self._q = self.robot.q_from_state(np.eye(4), {})
+        # Every geom is a thick segment (capsule, cylinder; a sphere is one of length 0) or a box
+        # (anything else, conservatively, by its bounding box): each kind is placed as one array.
+        kinds = np.array([g.type for g in self.geoms])
+        self._segments = np.flatnonzero(np.isin(kinds, _SEGMENT_TYPES) | (kinds == mujoco.mjtGeom.mjGEOM_SPHERE))
+        self._boxes = np.setdiff1d(np.arange(len(self.geoms)), self._segments)
+        sizes = np.array([g.size for g in self.geoms]).reshape(-1, 3)
+        self._radius = sizes[self._segments, 0] + margin_m
+        self._half = np.where(kinds[self._segments] == mujoco.mjtGeom.mjGEOM_SPHERE, 0.0, sizes[self._segments, 1])
+        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
+        self._box_corners = signs[None] * (sizes[self._boxes, None, :] + margin_m)  # (B,8,3) in the geom frame
 
     def masks(self, joint_names: tuple[str, ...], joint_angles: NDArray[np.float64]) -> dict[str, NDArray[np.bool_]]:
         """Masks of both rectified images for the given joint angles (NaN angles are an error)."""
@@ -71,43 +81,35 @@ class ArmMasker:
         for name, angle in zip(joint_names, angles, strict=True):
             q[self.robot.joint_q_index(name)] = angle
         self.robot.forward(q)
-        placed = [(geom, self.robot.T_world_frame(geom.body) @ geom.T_body_geom) for geom in self.geoms]
-        return {side: self._draw(side, placed) for side in SIDES}
+        T_vehicle_geoms = np.stack([self.robot.T_world_frame(geom.body) @ geom.T_body_geom for geom in self.geoms])
+        return {side: self._draw(side, T_vehicle_geoms) for side in SIDES}
 
-    def _draw(self, side: str, placed: list[tuple[LinkGeom, NDArray]]) -> NDArray[np.bool_]:
+    def _draw(self, side: str, T_vehicle_geoms: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """The mask of camera `side` with every geom (G,4,4 in the vehicle frame) drawn grown by the margins."""
         w, h = self.rig.size
         mask = np.zeros((h, w), np.uint8)
         rect_from_vehicle, K = self._cams[side]
-        f = float(K[0, 0])
-        for geom, T_vehicle_geom in placed:
-            R, c = rect_from_vehicle[:, :3] @ T_vehicle_geom[:3, :3], rect_from_vehicle @ np.append(T_vehicle_geom[:3, 3], 1.0)
-            if geom.type in _SEGMENT_TYPES:
-                radius, half = geom.size[0], geom.size[1]
-                ends = np.array([c - half * R[:, 2], c + half * R[:, 2]])
-                self._segment(mask, ends, radius, K, f)
-            elif geom.type == mujoco.mjtGeom.mjGEOM_SPHERE:
-                self._segment(mask, np.array([c, c]), geom.size[0], K, f)
-            else:  # box (and, conservatively, anything else: its bounding box)
-                signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
-                corners = c + (signs * (geom.size[:3] + self.margin_m)) @ R.T
-                self._hull(mask, corners, K)
+        R = rect_from_vehicle[:, :3] @ T_vehicle_geoms[:, :3, :3]  # (G,3,3) geom axes in the rectified frame
+        c = T_vehicle_geoms[:, :3, 3] @ rect_from_vehicle[:, :3].T + rect_from_vehicle[:, 3]  # (G,3) geom centres
+        axis = R[self._segments, :, 2]
+        ends = c[self._segments, None, :] + np.array([-1.0, 1.0])[None, :, None] * (self._half[:, None] * axis)[:, None, :]
+        depth = ends[..., 2].min(axis=1)
+        visible = depth >= _MIN_DEPTH_M  # a geom reaching behind the camera is skipped: these masks never need clipping
+        radius_px = float(K[0, 0]) * self._radius / np.where(visible, depth, 1.0) + self.margin_px
+        thickness = np.maximum(1, np.ceil(2 * radius_px)).astype(int)
+        for (p0, p1), width in zip(self._fixed_point(ends[visible], K), thickness[visible]):
+            # A thick segment with round caps covers a capsule or cylinder seen from any angle.
+            cv2.line(mask, tuple(p0), tuple(p1), 1, thickness=int(width), lineType=cv2.LINE_8, shift=4)
+        corners = c[self._boxes, None, :] + np.einsum("bij,bkj->bki", R[self._boxes], self._box_corners)
+        for box in self._fixed_point(corners[(corners[..., 2] >= _MIN_DEPTH_M).all(axis=1)], K):
+            hull = cv2.convexHull(box.astype(np.int32))
+            cv2.fillConvexPoly(mask, hull, 1, lineType=cv2.LINE_8, shift=4)
+            if self.margin_px > 0:
+                cv2.polylines(mask, [hull], True, 1, thickness=int(np.ceil(2 * self.margin_px)), shift=4)
         return mask.astype(bool)
 
-    def _segment(self, mask: NDArray[np.uint8], ends: NDArray, radius: float, K: NDArray, f: float) -> None:
-        """A thick segment with round caps: covers a capsule or cylinder seen from any angle."""
-        if np.any(ends[:, 2] < _MIN_DEPTH_M):
-            return  # behind the camera: this generator of masks never needs to clip
-        uv = (ends @ K.T)[:, :2] / ends[:, 2:3]
-        r_px = f * (radius + self.margin_m) / ends[:, 2].min() + self.margin_px
-        p0, p1 = (tuple(np.round(p * 16).astype(int)) for p in uv)
-        thickness = max(1, int(np.ceil(2 * r_px)))
-        cv2.line(mask, p0, p1, 1, thickness=thickness, lineType=cv2.LINE_8, shift=4)
-
-    def _hull(self, mask: NDArray[np.uint8], corners: NDArray, K: NDArray) -> None:
-        if np.any(corners[:, 2] < _MIN_DEPTH_M):
-            return
-        uv = (corners @ K.T)[:, :2] / corners[:, 2:3]
-        hull = cv2.convexHull(np.round(uv * 16).astype(np.int32))
-        cv2.fillConvexPoly(mask, hull, 1, lineType=cv2.LINE_8, shift=4)
-        if self.margin_px > 0:
-            cv2.polylines(mask, [hull], True, 1, thickness=int(np.ceil(2 * self.margin_px)), shift=4)
+    @staticmethod
+    def _fixed_point(points: NDArray[np.float64], K: NDArray[np.float64]) -> NDArray[np.int64]:
+        """Pixels of (..., 3) rectified points in OpenCV's 1/16 px fixed point (shift=4)."""
+        uvw = points @ K.T
+        return np.round(uvw[..., :2] / uvw[..., 2:3] * 16).astype(np.int64)

@@ -2,9 +2,9 @@
 
 The contour the region modality needs is computed exactly for the current pose, not from a sparse
 set of pre-rendered views: the mesh's silhouette edges (edges between a face turned towards the
-camera and one turned away) are projected, the silhouette is filled, and only the edges on its
-outer boundary are kept (a hollow pipe's bore is not part of the outline). Sample points on those
-edges, with their outward image normals, are the contour points of this frame.
+camera and one turned away) are projected, the silhouette is filled from them, and only the edges
+on its outer boundary are kept (a hollow pipe's bore is not part of the outline). Sample points on
+those edges, with their outward image normals, are the contour points of this frame.
 """
 
 from __future__ import annotations
@@ -20,8 +20,7 @@ from maris_vision.errors import MarisError
 from maris_vision.objects import ObjectModel
 
 _OUTSIDE_TEST_PX = 2.0  # how far off the edge the filled silhouette is probed to tell outer edges
-FILL_TRIANGLES = 1000  # the silhouette is filled from a mesh decimated to this size (one draw call each)
-FIXED_POINT_LIMIT = 2.0**30  # silhouette vertices beyond this (1/16 px units) are not drawn: int32 would wrap them
+FIXED_POINT_LIMIT = 2.0**30  # outline vertices beyond this (1/16 px units) are not drawn: int32 would wrap them
 
 
 @dataclass(frozen=True)
@@ -49,10 +48,12 @@ class Body:
     """An object model with the mesh topology and samples the modalities use."""
 
     def __init__(self, model: ObjectModel, surface_points: int = 800, seed: int = 0):
-        """Check the mesh (watertight, so its silhouette is well defined) and precompute edges and samples."""
+        """Check the mesh (watertight and consistently wound, so its silhouette is well defined) and precompute edges and samples."""
         mesh = trimesh.Trimesh(np.asarray(model.vertices, float), np.asarray(model.faces, np.int64), process=False)
         if not mesh.is_watertight:
             raise MarisError(f"the mesh of {model.name!r} is not watertight, so its outline is undefined", model.mesh_path)
+        if not mesh.is_winding_consistent:
+            raise MarisError(f"the faces of {model.name!r} are not consistently oriented, so its outline is undefined", model.mesh_path)
         self.model = model
         self.vertices = np.asarray(mesh.vertices, float)
         self.faces = np.asarray(mesh.faces, np.int64)
@@ -63,10 +64,12 @@ class Body:
         order = np.argsort(inverse.ravel(), kind="stable")
         self.edges = unique  # (E,2) vertex indices
         self.edge_faces = (order // 3).reshape(-1, 2)  # the two faces of each edge (watertight: exactly two)
+        # Whether each of those faces runs along the edge from edges[:, 0] to edges[:, 1]: the direction
+        # a silhouette edge takes from its front face, which lets the outline's winding fill the silhouette.
+        self.edge_forward = (mesh.edges[:, 0] < mesh.edges[:, 1])[order].reshape(-1, 2)
         points, faces = trimesh.sample.sample_surface(mesh, surface_points, seed=seed)
         self.surface_points = np.asarray(points, float)
         self.surface_normals = self.face_normals[faces]
-        self._fill = _decimated(self.vertices, self.faces, FILL_TRIANGLES)
         lo, hi = self.vertices.min(axis=0), self.vertices.max(axis=0)
         self.centre = 0.5 * (lo + hi)
         self.corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])  # bounding box
@@ -93,12 +96,10 @@ class Body:
         spacing_px: float = 4.0, max_points: int = 200,
     ) -> Contour:  # fmt: skip
         """The outer silhouette contour seen by camera P at pose T_rect_obj, sampled every `spacing_px` px."""
-        R, t = T_rect_obj[:3, :3], T_rect_obj[:3, 3]
-        eye_obj = R.T @ (camera_centre(P) - t)
-        front = np.einsum("ij,ij->i", self.face_normals, eye_obj - self.face_centres) > 0
-        uv_vertices = projection(P, self.vertices @ R.T + t)
-        silhouette = self.silhouette(T_rect_obj, P, size)
-        outline = self.edges[front[self.edge_faces[:, 0]] != front[self.edge_faces[:, 1]]]
+        front, uv_vertices = self._front_faces(T_rect_obj, P)
+        on_outline, starts, ends = self._silhouette_edges(front)
+        silhouette = outline_mask(uv_vertices[starts], uv_vertices[ends], size)
+        outline = self.edges[on_outline]
         a, b = uv_vertices[outline[:, 0]], uv_vertices[outline[:, 1]]
         lengths = np.nan_to_num(np.linalg.norm(b - a, axis=1), nan=0.0)
         # An edge passing near the camera plane projects enormous (or infinite): sampling it every
@@ -124,37 +125,87 @@ class Body:
 
 
     def silhouette(self, T_rect_obj: NDArray[np.float64], P: NDArray[np.float64], size: tuple[int, int]) -> NDArray[np.uint8]:
-        """The body's filled silhouette (1 inside) seen by camera P, from the decimated fill mesh."""
-        vertices, faces, normals, centres = self._fill
-        R, t = T_rect_obj[:3, :3], T_rect_obj[:3, 3]
-        front = np.einsum("ij,ij->i", normals, R.T @ (camera_centre(P) - t) - centres) > 0
-        uv = projection(P, vertices @ R.T + t)
+        """The body's filled silhouette (1 inside) seen by camera P at pose T_rect_obj."""
+        front, uv_vertices = self._front_faces(T_rect_obj, P)
+        _, starts, ends = self._silhouette_edges(front)
+        return outline_mask(uv_vertices[starts], uv_vertices[ends], size)
+
+    def coverage(self, T_rect_obj: NDArray[np.float64], P: NDArray[np.float64], size: tuple[int, int], supersample: int = 8) -> NDArray[np.float32]:
+        """(H,W) share of each pixel the body covers: the silhouette drawn `supersample` times finer and averaged
+        down, so without the silhouette's growth by the pixels its outline crosses (synthetic evidence, tests)."""
+        fine = np.diag([supersample, supersample, 1.0]) @ P
+        fine[:2, 2] += (supersample - 1) / 2  # pixel centres: u_fine = s u + (s - 1) / 2
         w, h = size
-        mask = np.zeros((h, w), np.uint8)
-        # One call per triangle: fillPoly on a list uses the even-odd rule, and overlapping faces
-        # (a vessel's inside seen through its mouth) would punch holes into the silhouette.
-        triangles = np.round(uv[faces[front]] * 16)  # 1/16 px fixed point (shift=4)
-        # A triangle reaching the camera plane projects to coordinates int32 cannot hold (or NaN):
-        # cast, they would become arbitrary vertices. Such a pose is refused before refinement
-        # anyway (`min_depth_m`); its other triangles still draw.
-        drawable = np.all(np.abs(triangles) < FIXED_POINT_LIMIT, axis=(1, 2))
-        for triangle in triangles[drawable].astype(np.int32):
-            cv2.fillConvexPoly(mask, triangle, 1, lineType=cv2.LINE_8, shift=4)
+        mask = self.silhouette(T_rect_obj, fine, (supersample * w, supersample * h)).astype(np.float32)
+        return cv2.resize(mask, (w, h), interpolation=cv2.INTER_AREA)
+
+    def _front_faces(self, T_rect_obj: NDArray[np.float64], P: NDArray[np.float64]) -> tuple[NDArray[np.bool_], NDArray[np.float64]]:
+        """Which faces camera P sees from the front at pose T_rect_obj, and the vertices' pixels."""
+        R, t = T_rect_obj[:3, :3], T_rect_obj[:3, 3]
+        eye_obj = R.T @ (camera_centre(P) - t)
+        front = np.einsum("ij,ij->i", self.face_normals, eye_obj - self.face_centres) > 0
+        return front, projection(P, self.vertices @ R.T + t)
+
+    def _silhouette_edges(self, front: NDArray[np.bool_]) -> tuple[NDArray[np.bool_], NDArray[np.int64], NDArray[np.int64]]:
+        """Which edges part a front face from a back face, and their vertices in the front face's direction."""
+        first_is_front = front[self.edge_faces[:, 0]]
+        on_outline = first_is_front != front[self.edge_faces[:, 1]]
+        forward = np.where(first_is_front, self.edge_forward[:, 0], self.edge_forward[:, 1])[on_outline]
+        edges = self.edges[on_outline]
+        return on_outline, np.where(forward, edges[:, 0], edges[:, 1]), np.where(forward, edges[:, 1], edges[:, 0])
+
+
+def outline_mask(starts: NDArray[np.float64], ends: NDArray[np.float64], size: tuple[int, int]) -> NDArray[np.uint8]:
+    """(H,W) mask: the closed, oriented image outline starts -> ends filled, and the pixels its edges cross.
+
+    The crossed pixels keep the silhouette as wide as the per-triangle fill it replaces, which the
+    evidence's learned edge bias and the IoU check were measured with: the centres-only fill (0.5 px
+    thinner all round, closer to the renderer's masks) tracked the test split worse (grasp-ready
+    within 1.2 m, coastal 95.5 -> 87.1 %, clear median within 1 m 2.5 -> 4.6 mm).
+    """
+    mask = fill_outline(starts, ends, size)
+    segments = np.round(np.stack([starts, ends], axis=1) * 16)  # 1/16 px fixed point (shift=4)
+    drawable = np.all(np.abs(segments) < FIXED_POINT_LIMIT, axis=(1, 2))  # NaN, or beyond what int32 holds
+    cv2.polylines(mask, list(segments[drawable].astype(np.int32)), False, 1, lineType=cv2.LINE_8, shift=4)
+    return mask
+
+
+def fill_outline(starts: NDArray[np.float64], ends: NDArray[np.float64], size: tuple[int, int]) -> NDArray[np.uint8]:
+    """(H,W) mask, 1 where the closed, oriented image edges starts -> ends wind around a pixel's centre.
+
+    The silhouette edges of a closed, consistently wound mesh, each directed as its front face runs
+    along it, wind around a pixel once for every front face that covers it. So their winding number
+    is non-zero exactly on the union of the front faces, the silhouette, and a vessel's inside seen
+    through its mouth (two front layers) does not punch a hole as an even-odd fill would. Each edge
+    adds its +1 / -1 crossing on every row it spans, and a cumulative sum along the rows counts them.
+    """
+    w, h = size
+    mask = np.zeros((h, w), np.uint8)
+    # An edge reaching the camera plane projects to NaN or infinity and is dropped. The outline is then
+    # open and its rows may fill wrongly, but such a pose is refused before refinement (`min_depth_m`).
+    finite = np.isfinite(starts).all(axis=1) & np.isfinite(ends).all(axis=1)
+    starts, ends = starts[finite], ends[finite]
+    y_low, y_high = np.minimum(starts[:, 1], ends[:, 1]), np.maximum(starts[:, 1], ends[:, 1])
+    # Rows whose centre y satisfies y_low <= y < y_high: half open, so a vertex two edges share counts once.
+    top = np.clip(np.ceil(y_low), 0, h).astype(np.int64)
+    bottom = np.clip(np.ceil(y_high) - 1, -1, h - 1).astype(np.int64)
+    rows_spanned = np.maximum(bottom - top + 1, 0)
+    if not rows_spanned.any():
         return mask
-
-
-def _decimated(vertices: NDArray[np.float64], faces: NDArray[np.int64], triangles: int) -> tuple[NDArray, NDArray, NDArray, NDArray]:
-    """(vertices, faces, face normals, face centres) of the mesh reduced to about `triangles` faces (quadric decimation)."""
-    if len(faces) > triangles:
-        import open3d as o3d  # only for the decimation, once per body
-
-        mesh = o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(np.array(vertices)), o3d.utility.Vector3iVector(np.array(faces, np.int32)))
-        mesh = mesh.simplify_quadric_decimation(target_number_of_triangles=triangles)
-        vertices, faces = np.asarray(mesh.vertices, float), np.asarray(mesh.triangles, np.int64)
-    tri = vertices[faces]
-    normals = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-15)
-    return vertices, faces, normals, tri.mean(axis=1)
+    edge = np.repeat(np.arange(len(starts)), rows_spanned)
+    row = np.arange(len(edge)) - np.repeat(np.cumsum(rows_spanned) - rows_spanned, rows_spanned) + top[edge]
+    s, e = starts[edge], ends[edge]
+    x = s[:, 0] + (row - s[:, 1]) / (e[:, 1] - s[:, 1]) * (e[:, 0] - s[:, 0])
+    column = np.clip(np.ceil(x), 0, w).astype(np.int64)  # the first pixel whose centre lies right of the crossing
+    direction = np.where(e[:, 1] > s[:, 1], 1.0, -1.0)
+    r0, r1 = int(row.min()), int(row.max()) + 1
+    c0, c1 = int(column.min()), int(column.max())
+    if c0 == c1:
+        return mask
+    steps = np.bincount((row - r0) * (c1 - c0 + 1) + column - c0, weights=direction, minlength=(r1 - r0) * (c1 - c0 + 1))
+    winding = np.cumsum(steps.reshape(r1 - r0, c1 - c0 + 1)[:, : c1 - c0], axis=1)
+    mask[r0:r1, c0:c1] = np.abs(winding) > 0.5
+    return mask
 
 
 def _inside(mask: NDArray[np.uint8], uv: NDArray[np.float64]) -> NDArray[np.int64]:

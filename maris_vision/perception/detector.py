@@ -6,7 +6,10 @@ disparity, hence the depth; the left blob's centroid ray at that depth places th
 The left blob's principal direction fixes the image direction of the model's longest axis, which
 leaves its sign, its tilt towards the camera and the roll about it: each combination is one
 hypothesis, refined briefly from coarse to fine, and the one whose silhouette best matches the
-evidence in both images wins (its IoU is the detection score). When that score is too low, the same
+evidence in both images wins (its IoU is the detection score). Given the stereo of the hypotheses'
+region, a hypothesis the stereo clearly contradicts scores less (its IoU times its agreement with
+the stereo, relative to a level of agreement that counts in full): in haze a wrongly tilted body can
+match both outlines about as well, but not the depth. When that score is too low, the same
 is tried on the evidence's confident core (a higher probability level), which separates the object
 from a weaker bleed of probability around it; the detection names the level it was found at so
 that the tracker judges it in the same evidence.
@@ -14,7 +17,7 @@ that the tracker judges it in the same evidence.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import cv2
@@ -27,6 +30,10 @@ from maris_vision.perception.evidence import CoreEvidence, Evidence, raise_level
 from maris_vision.perception.modalities.region import EvidenceImage
 from maris_vision.perception.optimizer import Optimizer, Refinement
 from maris_vision.perception.quality import silhouette_iou
+from maris_vision.perception.roi_stereo import DisparityImage
+
+# The stereo disparity covering a list of poses (rectified left frame), from the evidence it is found in.
+StereoOfPoses = Callable[[list[NDArray[np.float64]], dict[str, EvidenceImage]], DisparityImage]
 
 
 @dataclass(frozen=True)
@@ -42,6 +49,12 @@ class DetectorParams:
     # seabed can merge with the object's blob (turbid water, moving light); at 0.85 or 0.95 only the core is left.
     levels: tuple[float, ...] = (0.5, 0.85, 0.95)
     same_blob_ratio: float = 0.8  # a higher level whose blobs keep this share of the area adds nothing new
+    agreement_sigma_px: float = 3.0  # disparity residual scale of the stereo agreement (about the matcher's bias in haze)
+    # Stereo agreement from which a hypothesis's IoU counts in full; below it, the score falls in
+    # proportion. Stereo vetoes poses it clearly contradicts, but it cannot tell a vessel upright from
+    # upside down (the front surfaces nearly coincide), so it must not outvote the outline there: as a
+    # plain product with the IoU, an amphora of the second set (seed 21) was detected upside down.
+    agreement_full: float = 0.5
 
 
 @dataclass(frozen=True)
@@ -71,8 +84,11 @@ class Detector:
         self._long_axis, self._second_axis = axes[0], axes[1]
         self._symmetric_about_long = any(abs(a @ self._long_axis) > 0.95 for a in body.symmetry_axes)
 
-    def detections(self, rectified: dict[str, NDArray[np.uint8]], masks: dict[str, NDArray[np.bool_]] | None) -> Iterator[Detection]:
-        """The best refined hypothesis at each evidence level in turn (lazily: the caller stops at one it accepts)."""
+    def detections(self, rectified: dict[str, NDArray[np.uint8]], masks: dict[str, NDArray[np.bool_]] | None,
+                   stereo: StereoOfPoses | None = None) -> Iterator[Detection]:  # fmt: skip
+        """The best refined hypothesis at each evidence level in turn (lazily: the caller stops at one it accepts).
+
+        With `stereo` (and an optimizer with a depth modality), hypotheses are also scored by depth."""
         w, h = self.optimizer.size
         full = (0, 0, w, h)
         probability = {side: self.evidence.probability(side, image, None) for side, image in rectified.items()}
@@ -88,12 +104,12 @@ class Detector:
             if first_area and all(blobs[s].area > self.params.same_blob_ratio * first_area[s] for s in blobs):
                 continue  # the core is the whole blob: nothing new to try at this level
             first_area = first_area or {s: b.area for s, b in blobs.items()}
-            refined = self._best_hypothesis(evidence, blobs)
+            refined = self._best_hypothesis(evidence, blobs, stereo)
             if refined is None:
                 continue
             yield Detection(refined, self.evidence if level == 0.5 else CoreEvidence(self.evidence, level))
 
-    def _best_hypothesis(self, evidence: dict[str, EvidenceImage], blobs: dict[str, Blob]) -> Refinement | None:
+    def _best_hypothesis(self, evidence: dict[str, EvidenceImage], blobs: dict[str, Blob], stereo: StereoOfPoses | None) -> Refinement | None:
         """Place the body from the blobs' disparity and direction, refine every orientation hypothesis, keep the best.
 
         None when every hypothesis puts part of the body at or behind the camera (blobs too close together).
@@ -108,16 +124,19 @@ class Detector:
         ray = np.array([(u - cx) / f, (v - cy) / f, 1.0])
         centre = ray * depth
         rotations = self._orientations(ray / np.linalg.norm(ray), blobs["left"].direction)
-        best: tuple[Refinement, float] | None = None
-        for R in rotations:
-            T = make_T(R, centre - R @ self.body.centre)
-            if self.optimizer.too_near_camera(T):
-                continue  # this tilt puts part of the body at or behind the camera
-            refined = self.optimizer.refine(T, evidence, self.params.coarse_steps_px)
-            score = min(silhouette_iou(refined.contours[side].silhouette, evidence[side]) for side in evidence)
-            if best is None or score > best[1]:
-                best = (refined, score)
-        return None if best is None else self.optimizer.refine(best[0].T_rect_obj, evidence)
+        starts = [make_T(R, centre - R @ self.body.centre) for R in rotations]
+        # A tilt that puts part of the body at or behind the camera is no hypothesis.
+        coarse = [self.optimizer.refine(T, evidence, self.params.coarse_steps_px) for T in starts if not self.optimizer.too_near_camera(T)]
+        if not coarse:
+            return None
+        scores = [min(silhouette_iou(r.contours[side].silhouette, evidence[side]) for side in evidence) for r in coarse]
+        depth = self.optimizer.depth
+        disparity = None if stereo is None or depth is None else stereo([r.T_rect_obj for r in coarse], evidence)
+        if disparity is not None:
+            agreement = [depth.agreement(r.T_rect_obj, disparity, self.params.agreement_sigma_px) for r in coarse]
+            scores = [s * min(1.0, a / self.params.agreement_full) for s, a in zip(scores, agreement)]
+        best = coarse[int(np.argmax(scores))]
+        return self.optimizer.refine(best.T_rect_obj, evidence, disparity=disparity)
 
     def _orientations(self, ray: NDArray[np.float64], image_direction: NDArray[np.float64]) -> list[NDArray[np.float64]]:
         """Rotations that lay the model's long axis along the blob's image direction, per sign, tilt and roll."""

@@ -184,7 +184,8 @@ class Tracker:
     def _detect(self, rectified, masks, clock: _Clock, timings: dict[str, float]) -> PoseEstimate:
         """Search the whole frame, level by level until a detection passes; the best is judged like a tracked estimate."""
         best = None
-        for found in self.detector.detections(rectified, masks):
+        stereo = (lambda poses, evidence: self._disparity_of_poses(rectified, masks, evidence, poses)) if self.config.depth else None
+        for found in self.detector.detections(rectified, masks, stereo):
             evidence = self._evidence(rectified, masks, self._rois(found.refinement.T_rect_obj), found.evidence)
             iou = min(silhouette_iou(found.refinement.contours[side].silhouette, evidence[side]) for side in SIDES)
             if best is None or iou > best[2]:
@@ -246,6 +247,13 @@ class Tracker:
         if masks is not None:
             disparity = np.where(masks["left"][roi[1] : roi[3], roi[0] : roi[2]], np.nan, disparity)
         return DisparityImage(disparity, roi[0], roi[1])
+
+    def _disparity_of_poses(self, rectified, masks, evidence: dict[str, EvidenceImage], poses: list[NDArray[np.float64]]) -> DisparityImage:
+        """One disparity image covering every pose's left ROI and depth span (detection's hypotheses)."""
+        rois = [self._roi(T, self.optimizer.projections["left"]) for T in poses]
+        spans = [self._depth_span(T) for T in poses]
+        roi = min(r[0] for r in rois), min(r[1] for r in rois), max(r[2] for r in rois), max(r[3] for r in rois)
+        return self._disparity(rectified, masks, evidence, roi, (min(s[0] for s in spans), max(s[1] for s in spans)))
 
     def _rois(self, T_rect_obj: NDArray[np.float64]) -> dict[str, Roi]:
         """Each camera's ROI around the pose."""

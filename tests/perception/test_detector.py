@@ -9,6 +9,7 @@ from maris_vision.paths import DEFAULT_RIG
 from maris_vision.perception.body import Body
 from maris_vision.perception.detector import Detector, DetectorParams
 from maris_vision.perception.evidence import CoreEvidence, Evidence, raise_level
+from maris_vision.perception.modalities.depth import DepthModality
 from maris_vision.perception.modalities.region import EvidenceImage, RegionModality, RegionParams
 from maris_vision.perception.optimizer import Optimizer
 from maris_vision.perception.quality import silhouette_iou
@@ -26,7 +27,7 @@ class PaintedEvidence(Evidence):
     def __init__(self, body: Body, bleed: bool):
         self.images = {}
         for side, P in PROJECTIONS.items():
-            sil = body.silhouette(T_TRUE, P, RIG.size) > 0
+            sil = body.coverage(T_TRUE, P, RIG.size) >= 0.5
             prob = np.where(sil, 0.97, 0.03).astype(np.float32)
             if bleed:
                 ys, xs = np.nonzero(sil)
@@ -45,12 +46,13 @@ def pipe() -> Body:
     return Body(load_object("pipe_orange"))
 
 
-def _detections(body: Body, bleed: bool, levels: tuple[float, ...]):
+def _detections(body: Body, bleed: bool, levels: tuple[float, ...], stereo=None):
     evidence = PaintedEvidence(body, bleed)
-    optimizer = Optimizer(body, PROJECTIONS, RIG.size, RegionModality(RegionParams(edge_bias_px=0.0)))
+    depth = DepthModality(body, RIG.P1, RIG.baseline_m) if stereo else None
+    optimizer = Optimizer(body, PROJECTIONS, RIG.size, RegionModality(RegionParams(edge_bias_px=0.0)), depth)
     detector = Detector(body, optimizer, evidence, DetectorParams(levels=levels))
     blank = {side: np.zeros((RIG.size[1], RIG.size[0], 3), np.uint8) for side in PROJECTIONS}
-    return list(detector.detections(blank, None))
+    return list(detector.detections(blank, None, stereo))
 
 
 def test_raise_level_maps_the_level_to_one_half():
@@ -75,3 +77,17 @@ def test_a_bleed_merged_with_the_blob_is_cut_off_at_a_higher_level(pipe):
     full = (0, 0, *RIG.size)
     judged = EvidenceImage.of(core.evidence.probability("left", None, full), full, None)
     assert silhouette_iou(core.refinement.contours["left"].silhouette, judged) > 0.8
+
+
+def test_with_stereo_the_detection_is_scored_and_refined_by_depth_too(pipe, true_disparity):
+    asked = []
+
+    def stereo(poses, evidence):
+        asked.append(len(poses))
+        return true_disparity(pipe, T_TRUE)
+
+    (found,) = _detections(pipe, bleed=False, levels=(0.5,), stereo=stereo)
+    assert asked == [10]  # one disparity image for all the hypotheses: 2 signs x 5 tilts
+    # With exact evidence the outline alone ends 9.7 mm off at 1.7 m; stereo must not pull it away
+    # (which hypothesis it picks matters in haze, where outlines fit wrong tilts: `maris eval`).
+    assert np.linalg.norm(found.refinement.T_rect_obj[:3, 3] - T_TRUE[:3, 3]) < 0.0095

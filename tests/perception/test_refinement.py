@@ -42,11 +42,7 @@ def _evidence(body: Body, T: np.ndarray) -> dict[str, EvidenceImage]:
     """Probability images of the body's true silhouettes, softened as a network's output would be."""
     out = {}
     for side, P in PROJECTIONS.items():
-        # Drawn 8x finer and averaged down: pixel coverage without the rasteriser's half-pixel growth.
-        fine = np.diag([8.0, 8.0, 1.0]) @ P
-        fine[:2, 2] += 3.5  # pixel centres: u_fine = 8 u + 3.5
-        w, h = RIG.size
-        mask = cv2.resize(body.silhouette(T, fine, (8 * w, 8 * h)).astype(np.float32), (w, h), interpolation=cv2.INTER_AREA)
+        mask = body.coverage(T, P, RIG.size)
         prob = 0.05 + 0.9 * cv2.GaussianBlur(mask, (0, 0), 1.0)
         out[side] = EvidenceImage.of(prob, (0, 0, *RIG.size), None)
     return out
@@ -184,36 +180,23 @@ def test_a_body_reaching_the_camera_plane_has_a_bounded_contour(pipe):
     assert peak < 200e6 and len(contour.uv) <= 200
 
 
-def _true_disparity(body: Body, T: np.ndarray) -> DisparityImage:
-    """The left camera's exact disparity of the body at T (z-buffered dense surface samples), NaN off the body."""
-    points, _ = trimesh.sample.sample_surface(trimesh.Trimesh(body.vertices, body.faces), 200_000, seed=1)
-    X = points @ T[:3, :3].T + T[:3, 3]
-    uv = np.round(projection(RIG.P1, X)).astype(int)
-    w, h = RIG.size
-    inside = (uv[:, 0] >= 0) & (uv[:, 0] < w) & (uv[:, 1] >= 0) & (uv[:, 1] < h)
-    depth = np.full((h, w), np.inf)
-    np.minimum.at(depth, (uv[inside, 1], uv[inside, 0]), X[inside, 2])
-    disparity = np.where(np.isfinite(depth), RIG.P1[0, 0] * RIG.baseline_m / depth, np.nan)
-    return DisparityImage(disparity.astype(np.float32), 0, 0)
-
-
-def test_stereo_depth_pulls_a_prediction_centimetres_off_in_depth_back(pipe):
+def test_stereo_depth_pulls_a_prediction_centimetres_off_in_depth_back(pipe, true_disparity):
     """Where the outline says nothing, stereo alone must recover the depth: its gate may not keep only what agrees with the start."""
     T_true = _pose(1.2)
     blank = {side: EvidenceImage.of(np.full((RIG.size[1], RIG.size[0]), 0.5, np.float32), (0, 0, *RIG.size), None) for side in PROJECTIONS}
     depth = DepthModality(pipe, RIG.P1, RIG.baseline_m)
     optimizer = Optimizer(pipe, PROJECTIONS, RIG.size, UNBIASED, depth)
     start = make_T(T_true[:3, :3], T_true[:3, 3] * (1.0 - 0.03 / 1.2))  # 3 cm nearer along the line of sight
-    refined = optimizer.refine(start, blank, disparity=_true_disparity(pipe, T_true))
+    refined = optimizer.refine(start, blank, disparity=true_disparity(pipe, T_true))
     # Most of the way: the pose prior (about 3 cm) still holds a share against stereo's sigma.
     # A gate narrowed to 1 cm left it 28 mm off.
     assert abs(refined.T_rect_obj[2, 3] - T_true[2, 3]) < 0.012
 
 
-def test_stereo_that_spreads_is_trusted_less(pipe):
+def test_stereo_that_spreads_is_trusted_less(pipe, true_disparity):
     """Disparities scattered by 3 px (haze on a plain body) must carry far less information than exact ones."""
     T = _pose(1.2)
-    exact = _true_disparity(pipe, T)
+    exact = true_disparity(pipe, T)
     noise = np.random.default_rng(4).normal(0.0, 3.0, exact.disparity.shape).astype(np.float32)
     scattered = DisparityImage(exact.disparity + noise, 0, 0)
     depth = DepthModality(pipe, RIG.P1, RIG.baseline_m)
@@ -233,3 +216,16 @@ def test_a_hollow_bodys_inner_wall_is_no_depth_partner(pipe):
     assert on_bore.any() and not np.any(outer & on_bore)
     assert np.all(outer[~on_bore])  # the outer wall and the end faces stay
     assert Body(load_object("can")).outer_surface().all()  # a closed convex body keeps every sample
+
+
+def test_stereo_agreement_tells_the_true_pose_from_a_tilted_or_farther_one(pipe, true_disparity):
+    """Detection's depth score: near 1 at the pose the stereo saw, low for a tilt, near 0 for 20 cm farther, 0 without stereo."""
+    T = _pose(1.2)
+    disparity = true_disparity(pipe, T)
+    depth = DepthModality(pipe, RIG.P1, RIG.baseline_m)
+    tilted = T @ make_T(rotation_about_axis([1.0, 0.0, 0.0], np.radians(25.0)), np.zeros(3))  # about the pipe's centre
+    farther = make_T(T[:3, :3], T[:3, 3] + np.array([0.0, 0.0, 0.2]))  # 9 px less disparity
+    assert depth.agreement(T, disparity, 3.0) > 0.9
+    assert depth.agreement(tilted, disparity, 3.0) < 0.4
+    assert depth.agreement(farther, disparity, 3.0) < 0.1
+    assert depth.agreement(T, DisparityImage(np.full_like(disparity.disparity, np.nan), 0, 0), 3.0) == 0.0

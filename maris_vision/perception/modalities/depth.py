@@ -80,6 +80,23 @@ class DepthModality:
         J = twist_rows(self._points[idx], self._normals[idx])
         return NormalEquations.from_rows(J, residual, self.params.weight / sigma**2)
 
+    def agreement(self, T_rect_obj: NDArray[np.float64], disparity: DisparityImage, sigma_px: float) -> float:
+        """In [0, 1], how well the stereo agrees with the body at a pose: the mean of exp(-r^2 / 2 sigma^2) over
+        the visible samples' disparity residuals r (px), a sample without a disparity counting 0.
+
+        Counting the unmatched ones keeps a pose that puts the body off the stereo's object pixels
+        (where they are blank) from scoring on the few samples left on them."""
+        R, t = T_rect_obj[:3, :3], T_rect_obj[:3, 3]
+        X = self._points @ R.T + t
+        facing = np.einsum("ij,ij->i", self._normals @ R.T, X) < 0
+        X = X[facing & (X[:, 2] > 0)]
+        if len(X) == 0:
+            return 0.0
+        d = disparity.at(projection(self.P, X))
+        ok = np.isfinite(d) & (d > 0)
+        residual = d[ok] - self.fB / X[ok, 2]
+        return float(np.sum(np.exp(-0.5 * (residual / sigma_px) ** 2)) / len(X))
+
 
 def robust_spread(values: NDArray[np.float64]) -> float:
     """The standard deviation a normal distribution with these values' median absolute deviation would have."""
