@@ -33,4 +33,11 @@ class NormalEquations:
 
 def twist_rows(points_obj: NDArray[np.float64], directions_obj: NDArray[np.float64]) -> NDArray[np.float64]:
     """Jacobian rows d(a . X)/d xi of X = R p + t under T <- T exp(xi), with a = R a_obj: rows [p x a_obj, a_obj]."""
-    return np.hstack([np.cross(points_obj, directions_obj), directions_obj])
+    p, a = points_obj, directions_obj
+    rows = np.empty((len(p), 6))
+    # p x a by components: np.cross costs more in its axis handling than in the products on these short arrays.
+    rows[:, 0] = p[:, 1] * a[:, 2] - p[:, 2] * a[:, 1]
+    rows[:, 1] = p[:, 2] * a[:, 0] - p[:, 0] * a[:, 2]
+    rows[:, 2] = p[:, 0] * a[:, 1] - p[:, 1] * a[:, 0]
+    rows[:, 3:] = a
+    return rows
