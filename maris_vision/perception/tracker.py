@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 import cv2
@@ -168,8 +169,8 @@ class Tracker:
 
     def _stereo_region(self, rois: dict[str, Roi], near: float) -> Roi:
         """The rectangle covering both cameras' ROIs and the stereo strip left of them."""
-        boxes = rois.values()
-        return self._strip_start(min(r[0] for r in boxes), near), min(r[1] for r in boxes), max(r[2] for r in boxes), max(r[3] for r in boxes)
+        x0, y0, x1, y1 = _covering(rois.values())
+        return self._strip_start(x0, near), y0, x1, y1
 
     def _strip_start(self, x0: int, near: float) -> int:
         """The first column the stereo strip of a ROI starting at x0 needs: the largest disparity (depth `near`) further left."""
@@ -252,7 +253,7 @@ class Tracker:
         """One disparity image covering every pose's left ROI and depth span (detection's hypotheses)."""
         rois = [self._roi(T, self.optimizer.projections["left"]) for T in poses]
         spans = [self._depth_span(T) for T in poses]
-        roi = min(r[0] for r in rois), min(r[1] for r in rois), max(r[2] for r in rois), max(r[3] for r in rois)
+        roi = _covering(rois)
         return self._disparity(rectified, masks, evidence, roi, (min(s[0] for s in spans), max(s[1] for s in spans)))
 
     def _rois(self, T_rect_obj: NDArray[np.float64]) -> dict[str, Roi]:
@@ -304,6 +305,12 @@ class Tracker:
         if self._last_stamp_ns is not None and int(frame.stamp_ns) <= self._last_stamp_ns:
             return f"timestamp {int(frame.stamp_ns)} ns does not follow the previous {self._last_stamp_ns} ns"
         return None
+
+
+def _covering(boxes: Iterable[Roi]) -> Roi:
+    """The smallest rectangle covering every box."""
+    boxes = list(boxes)
+    return min(b[0] for b in boxes), min(b[1] for b in boxes), max(b[2] for b in boxes), max(b[3] for b in boxes)
 
 
 def object_only(grey: NDArray[np.uint8], evidence: EvidenceImage, box: Roi) -> NDArray[np.uint8]:

@@ -56,10 +56,7 @@ class DepthModality:
 
     def equations(self, T_rect_obj: NDArray[np.float64], disparity: DisparityImage, max_distance_m: float) -> NormalEquations:
         """Point-to-plane equations (residuals in metres, weighted by 1/sigma_z^2) for partners within `max_distance_m`."""
-        R, t = T_rect_obj[:3, :3], T_rect_obj[:3, 3]
-        X = self._points @ R.T + t
-        n = self._normals @ R.T
-        facing = np.einsum("ij,ij->i", n, X) < 0
+        X, n, facing = self._placed(T_rect_obj)
         uv = projection(self.P, X[facing])
         d = disparity.at(uv)
         ok = np.isfinite(d) & (d > 0)
@@ -86,9 +83,7 @@ class DepthModality:
 
         Counting the unmatched ones keeps a pose that puts the body off the stereo's object pixels
         (where they are blank) from scoring on the few samples left on them."""
-        R, t = T_rect_obj[:3, :3], T_rect_obj[:3, 3]
-        X = self._points @ R.T + t
-        facing = np.einsum("ij,ij->i", self._normals @ R.T, X) < 0
+        X, _, facing = self._placed(T_rect_obj)
         X = X[facing & (X[:, 2] > 0)]
         if len(X) == 0:
             return 0.0
@@ -96,6 +91,13 @@ class DepthModality:
         ok = np.isfinite(d) & (d > 0)
         residual = d[ok] - self.fB / X[ok, 2]
         return float(np.sum(np.exp(-0.5 * (residual / sigma_px) ** 2)) / len(X))
+
+    def _placed(self, T_rect_obj: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
+        """The samples and their normals at a pose (rectified left frame), and which face the camera."""
+        R, t = T_rect_obj[:3, :3], T_rect_obj[:3, 3]
+        X = self._points @ R.T + t
+        n = self._normals @ R.T
+        return X, n, np.einsum("ij,ij->i", n, X) < 0
 
 
 def robust_spread(values: NDArray[np.float64]) -> float:
