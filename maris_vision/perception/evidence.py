@@ -28,6 +28,7 @@ class Evidence(ABC):
     # from the true silhouettes), median over the 15 groups: network -0.41, histograms +0.32, fused
     # +0.09 px (it varies by about +-0.3 px between objects: the test split's pipe +0.2, amphora -0.27).
     edge_bias_px: float | None = None
+    context_px: int = 0  # how far beyond the silhouette's box `update` reads the image
 
     @abstractmethod
     def probability(self, side: str, rgb: NDArray[np.uint8], roi: Roi | None = None) -> NDArray[np.float32]:
@@ -82,6 +83,7 @@ class HistogramEvidence(Evidence):
         self._bits = int(np.log2(bins))
         self._shift = 8 - self._bits
         self._band = EllipticDilation(band_px)
+        self.context_px = band_px
         self._posterior: dict[str, NDArray[np.float32]] = {}
 
     def probability(self, side: str, rgb: NDArray[np.uint8], roi: Roi | None = None) -> NDArray[np.float32]:
@@ -181,13 +183,14 @@ class FusedEvidence(Evidence):
 
     def __init__(self, segnet: SegnetEvidence, histograms: HistogramEvidence | None = None, clip: float = 0.02):
         self.segnet, self.histograms, self.clip = segnet, histograms or HistogramEvidence(), clip
+        self.context_px = self.histograms.context_px
 
     def probability(self, side: str, rgb: NDArray[np.uint8], roi: Roi | None = None) -> NDArray[np.float32]:
         """sigmoid(logit(p_network) + logit(p_histograms))."""
         a = np.clip(self.segnet.probability(side, rgb, roi), self.clip, 1 - self.clip)
         b = np.clip(self.histograms.probability(side, rgb, roi), self.clip, 1 - self.clip)
         odds = (a / (1 - a)) * (b / (1 - b))
-        return (odds / (1 + odds)).astype(np.float32)
+        return (odds / (1 + odds)).astype(np.float32, copy=False)
 
     def update(self, side: str, rgb: NDArray[np.uint8], silhouette: NDArray[np.uint8], excluded: NDArray[np.bool_] | None) -> None:
         """The histograms learn; the network does not."""

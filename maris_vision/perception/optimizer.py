@@ -47,6 +47,10 @@ class OptimizerParams:
     # sigma of 5 px: grasp-ready within 1.2 m clear 89.7 -> 96.6 %, coastal 98.5 -> 99.2 %, turbid
     # 83.5 % both; coastal arm occlusion 77.1 -> 81.9 %.
     depth_gate_m: float = 0.15
+    # Once the lines are sampled at the finest spacing, a step smaller than both of these ends the
+    # schedule early: the next would move the pose by about a tenth as much.
+    converged_rotation_rad: float = 1e-3
+    converged_translation_m: float = 5e-4
     max_rotation_step: float = 0.3  # rad per iteration
     max_translation_step: float = 0.1  # m per iteration
     min_depth_m: float = 0.1  # a step that would bring any of the body nearer the camera than this is not taken
@@ -54,12 +58,13 @@ class OptimizerParams:
 
 @dataclass
 class Refinement:
-    """The refined pose, its data-only normal equations and the last iteration's evidence fit."""
+    """The refined pose, its data-only normal equations, the last iteration's evidence fit and how many steps it took."""
 
     T_rect_obj: NDArray[np.float64]
     equations: NormalEquations
     contours: dict[str, Contour]
     lines: dict[str, LineFit]
+    iterations: int
 
 
 class Optimizer:
@@ -86,7 +91,9 @@ class Optimizer:
         lines: dict[str, LineFit] = {}
         total = NormalEquations.zero()
         moved = np.zeros(6)  # the twist from the start, to first order: what the prior pulls back
-        for i, step in enumerate(steps_px or p.steps_px):
+        schedule = steps_px or p.steps_px
+        taken = 0
+        for i, step in enumerate(schedule):
             if i in p.contour_at or not contours:
                 contours = {side: self.body.contour(T, P, self.size, max_points=p.contour_points) for side, P in self.projections.items()}
             total = NormalEquations.zero()
@@ -103,7 +110,10 @@ class Optimizer:
                 break  # diverging through the camera (a hypothesis far from any fit): projections would be meaningless
             T = T_next
             moved += xi
-        return Refinement(T, total, contours, lines)
+            taken += 1
+            if step == min(schedule) and np.linalg.norm(xi[:3]) < p.converged_rotation_rad and np.linalg.norm(xi[3:]) < p.converged_translation_m:
+                break
+        return Refinement(T, total, contours, lines, taken)
 
     def too_near_camera(self, T_rect_obj: NDArray[np.float64]) -> bool:
         """True when part of the body (its bounding box) lies nearer the camera than `min_depth_m`, or behind it."""

@@ -136,10 +136,13 @@ class Tracker:
             clock.lap("arm_mask")
             return self._detect(rectified, masks, clock, timings)
         T_pred = self._T_rect_cam @ camera_motion @ invert_T(self._T_rect_cam) @ self._T_rect_obj
-        # Only the region the evidence and the stereo strip need is rectified (histograms learn from
-        # a band around the silhouette, so they get the whole image).
+        # Only what the evidence reads is rectified: each camera's ROI and the band around the
+        # silhouette the histograms learn from (evidence that needs a pose to work gets the whole image).
+        # The stereo sees nothing else either: it matches the object's pixels only (`object_only`).
+        # For a near pipe across the view (the slowest frames) that is 27 % fewer pixels than the
+        # rectangle covering both ROIs and the stereo strip, which it replaced; for a wide, flat ROI 23 % more.
         rois, span = self._rois(T_pred), self._depth_span(T_pred)
-        rectified = self._rectify(frame, None if self.evidence.needs_pose else self._stereo_region(rois, span[0]))
+        rectified = self._rectify(frame, None if self.evidence.needs_pose else {side: self._grown(roi, self.evidence.context_px) for side, roi in rois.items()})
         clock.lap("rectify")
         masks = self.masker.masks(frame.joint_names, frame.joint_angles) if self.masker else None
         clock.lap("arm_mask")
@@ -153,24 +156,25 @@ class Tracker:
         clock.lap("judge")
         return self._with_total(estimate)
 
-    def _rectify(self, frame: LiveFrame, region: tuple[int, int, int, int] | None) -> dict[str, NDArray[np.uint8]]:
-        """Both raw images undistorted and rectified, whole or only inside `region` (zeros elsewhere)."""
-        if region is None:
+    def _rectify(self, frame: LiveFrame, regions: dict[str, Roi] | None) -> dict[str, NDArray[np.uint8]]:
+        """Both raw images undistorted and rectified, whole or only inside each side's region (zeros elsewhere)."""
+        if regions is None:
             return {side: cv2.remap(np.ascontiguousarray(frame.rgb[side]), *self._maps[side], cv2.INTER_LINEAR) for side in SIDES}
-        x0, y0, x1, y1 = region
         w, h = self.size
         out = {}
         for side in SIDES:
+            x0, y0, x1, y1 = regions[side]
             image = np.zeros((h, w, 3), np.uint8)
             map1, map2 = (np.ascontiguousarray(m[y0:y1, x0:x1]) for m in self._maps[side])
             image[y0:y1, x0:x1] = cv2.remap(np.ascontiguousarray(frame.rgb[side]), map1, map2, cv2.INTER_LINEAR)
             out[side] = image
         return out
 
-    def _stereo_region(self, rois: dict[str, Roi], near: float) -> Roi:
-        """The rectangle covering both cameras' ROIs and the stereo strip left of them."""
-        x0, y0, x1, y1 = _covering(rois.values())
-        return self._strip_start(x0, near), y0, x1, y1
+    def _grown(self, roi: Roi, margin: int) -> Roi:
+        """The ROI grown by `margin` pixels on every side, clipped to the image."""
+        x0, y0, x1, y1 = roi
+        w, h = self.size
+        return max(0, x0 - margin), max(0, y0 - margin), min(w, x1 + margin), min(h, y1 + margin)
 
     def _strip_start(self, x0: int, near: float) -> int:
         """The first column the stereo strip of a ROI starting at x0 needs: the largest disparity (depth `near`) further left."""
@@ -178,7 +182,7 @@ class Tracker:
 
     def _depth_span(self, T_rect_obj: NDArray[np.float64]) -> tuple[float, float]:
         """The nearest and farthest depth the body can have around this pose (its own span plus a margin)."""
-        z = (self.body.vertices @ T_rect_obj[:3, :3].T + T_rect_obj[:3, 3])[:, 2]
+        z = (self.body.hull_vertices @ T_rect_obj[:3, :3].T + T_rect_obj[:3, 3])[:, 2]
         margin = 0.1 + 0.05 * float(np.max(z))
         return max(float(np.min(z)) - margin, 0.1), float(np.max(z)) + margin
 
@@ -262,8 +266,10 @@ class Tracker:
 
     def _roi(self, T_rect_obj: NDArray[np.float64], P: NDArray[np.float64]) -> Roi:
         """The projected bounding box of the model's vertices, grown, clipped to the image."""
-        X = self.body.vertices @ T_rect_obj[:3, :3].T + T_rect_obj[:3, 3]
-        X = X[X[:, 2] > 0.05]
+        X = self.body.hull_vertices @ T_rect_obj[:3, :3].T + T_rect_obj[:3, 3]
+        if np.any(X[:, 2] <= 0.05):  # the body reaches the camera plane: its box is that of the vertices in front
+            X = self.body.vertices @ T_rect_obj[:3, :3].T + T_rect_obj[:3, 3]
+            X = X[X[:, 2] > 0.05]
         w, h = self.size
         if len(X) == 0:
             return 0, 0, w, h

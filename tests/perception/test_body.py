@@ -88,3 +88,17 @@ def test_an_inconsistently_wound_mesh_is_refused(tmp_path):
     trimesh.Trimesh(box.vertices, faces, process=False).export(path)
     with pytest.raises(MarisError, match="consistently oriented"):
         Body(load_object(path))
+
+
+@pytest.mark.parametrize("name", ["pipe_orange", "amphora"])
+def test_the_hull_vertices_span_the_same_image_box_and_depths_as_all_vertices(name):
+    body = Body(load_object(name))
+    assert len(body.hull_vertices) < len(body.vertices) / 3
+    rng = np.random.default_rng(1)
+    for _ in range(50):
+        T = make_T(rotation_about_axis(rng.normal(size=3), rng.uniform(0, np.pi)), [*rng.normal(0, 0.2, 2), rng.uniform(0.5, 3.0)])
+        every, hull = (points @ T[:3, :3].T + T[:3, 3] for points in (body.vertices, body.hull_vertices))
+        uv_hull, uv_every = projection(RIG.P1, hull), projection(RIG.P1, every)
+        np.testing.assert_array_equal(uv_hull.min(axis=0), uv_every.min(axis=0))
+        np.testing.assert_array_equal(uv_hull.max(axis=0), uv_every.max(axis=0))
+        assert (hull[:, 2].min(), hull[:, 2].max()) == (every[:, 2].min(), every[:, 2].max())

@@ -13,7 +13,7 @@ from maris_vision.paths import DEFAULT_RIG
 from maris_vision.perception.body import Body, projection
 from maris_vision.perception.modalities.depth import DepthModality, DepthParams
 from maris_vision.perception.modalities.region import EvidenceImage, RegionModality, RegionParams
-from maris_vision.perception.optimizer import Optimizer
+from maris_vision.perception.optimizer import Optimizer, OptimizerParams
 from maris_vision.perception.quality import UNCONSTRAINED_ROTATION_VAR, covariance_cam, silhouette_iou
 from maris_vision.perception.roi_stereo import DisparityImage
 from maris_vision.rig import StereoRig
@@ -130,6 +130,28 @@ def test_gauss_newton_converges_from_a_perturbed_pose(name):
     err_t = np.linalg.norm(refined.T_rect_obj[:3, 3] - T_true[:3, 3])
     assert err_t < 0.006  # 0.4 % of the range: what the evidence's own rasterisation error allows
     assert min(silhouette_iou(refined.contours[s].silhouette, _evidence(body, T_true)[s]) for s in PROJECTIONS) > 0.9
+
+
+def test_refinement_stops_early_once_its_steps_are_negligible(pipe):
+    T_true = _pose()
+    evidence = _evidence(pipe, T_true)
+    start = T_true @ se3_exp([0.01, 0.0, 0.0, 0.005, 0.0, 0.0])
+    early = Optimizer(pipe, PROJECTIONS, RIG.size, UNBIASED).refine(start, evidence)
+    never = OptimizerParams(converged_rotation_rad=0.0, converged_translation_m=0.0)
+    full = Optimizer(pipe, PROJECTIONS, RIG.size, UNBIASED, params=never).refine(start, evidence)
+    assert full.iterations == len(never.steps_px)
+    assert early.iterations < full.iterations
+    assert np.linalg.norm(early.T_rect_obj[:3, 3] - full.T_rect_obj[:3, 3]) < 5e-4
+
+
+def test_an_evidence_image_leaves_masked_pixels_uninformative_and_the_callers_array_alone():
+    probability = np.full((4, 6), 0.9, np.float32)
+    arm = np.zeros((10, 10), bool)
+    arm[3, 4] = True  # inside the ROI at its row 1, column 2
+    evidence = EvidenceImage.of(probability, (2, 2, 8, 6), arm)
+    assert evidence.probability[1, 2] == 0.5 and evidence.masked[1, 2] == 1.0
+    assert np.count_nonzero(evidence.probability != 0.9) == 1 and evidence.masked.sum() == 1.0
+    assert np.all(probability == 0.9)
 
 
 def test_the_pipe_does_not_spin_about_its_axis(pipe):

@@ -98,11 +98,28 @@ def test_track_names_a_missing_scene(smoke, tmp_path):
         track_scene(smoke, 99, tmp_path / "x.mp4")
 
 
+def test_the_stereo_reads_only_the_rectified_rois(tracker, smoke_dataset):
+    """Tracking rectifies each camera's ROI (and the histograms' band) only: the disparity is what the whole images give."""
+    samples = list(smoke_dataset.frames(smoke_dataset.scenes()[0]))
+    _run(tracker, samples[:2])  # locked: a pose to predict the ROIs from
+    frame = live_frame(samples[2])
+    T = tracker._T_rect_obj
+    rois, span = tracker._rois(T), tracker._depth_span(T)
+    part = tracker._rectify(frame, {side: tracker._grown(roi, tracker.evidence.context_px) for side, roi in rois.items()})
+    whole = tracker._rectify(frame, None)
+    masks = tracker.masker.masks(frame.joint_names, frame.joint_angles)
+    evidence = tracker._evidence(part, masks, rois, tracker.evidence)
+    from_part = tracker._disparity(part, masks, evidence, rois["left"], span).disparity
+    from_whole = tracker._disparity(whole, masks, evidence, rois["left"], span).disparity
+    assert np.isfinite(from_part).mean() > 0.05
+    np.testing.assert_array_equal(from_part, from_whole)
+
+
 def test_rectifying_a_region_matches_the_whole_image_there(tracker, smoke_dataset):
     frame = live_frame(next(smoke_dataset.frames(smoke_dataset.scenes()[0])))
     whole = tracker._rectify(frame, None)
-    x0, y0, x1, y1 = 100, 50, 420, 300
-    part = tracker._rectify(frame, (x0, y0, x1, y1))
-    for side in ("left", "right"):
+    regions = {"left": (100, 50, 420, 300), "right": (60, 80, 380, 330)}
+    part = tracker._rectify(frame, regions)
+    for side, (x0, y0, x1, y1) in regions.items():
         np.testing.assert_array_equal(part[side][y0:y1, x0:x1], whole[side][y0:y1, x0:x1])
-        assert not part[side][:y0].any()
+        assert not part[side][:y0].any() and not part[side][:, :x0].any() and not part[side][y1:].any()
