@@ -74,7 +74,7 @@ class Body:
         self.centre = 0.5 * (lo + hi)
         self.corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])  # bounding box
         # The extremes of the vertices' image coordinates and depths, at any pose in front of the camera,
-        # lie on their convex hull: the ROI and the depth span need only its vertices (a few per cent of them).
+        # lie on their convex hull: the ROI and the depth span need only its vertices (8 % of the pipe's, 26 % of the amphora's).
         self.hull_vertices = np.asarray(mesh.convex_hull.vertices, float)
         self.diameter_m = float(model.diameter_m)
         self.symmetry_axes = [np.asarray(s.axis, float) / np.linalg.norm(s.axis) for s in model.symmetries_continuous]

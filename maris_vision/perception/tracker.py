@@ -142,7 +142,8 @@ class Tracker:
         # For a near pipe across the view (the slowest frames) that is 27 % fewer pixels than the
         # rectangle covering both ROIs and the stereo strip, which it replaced; for a wide, flat ROI 23 % more.
         rois, span = self._rois(T_pred), self._depth_span(T_pred)
-        rectified = self._rectify(frame, None if self.evidence.needs_pose else {side: self._grown(roi, self.evidence.context_px) for side, roi in rois.items()})
+        regions = {side: self._grown(roi, self.evidence.context_px) for side, roi in rois.items()}
+        rectified = self._rectify(frame, None if self.evidence.needs_pose else regions)
         clock.lap("rectify")
         masks = self.masker.masks(frame.joint_names, frame.joint_angles) if self.masker else None
         clock.lap("arm_mask")
