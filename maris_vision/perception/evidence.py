@@ -18,6 +18,12 @@ from numpy.typing import NDArray
 Roi = tuple[int, int, int, int]  # x0, y0, x1, y1 (exclusive)
 
 
+def clip_roi(roi: Roi, width: int, height: int) -> Roi:
+    """(x0, y0, x1, y1) clipped to a width x height image."""
+    x0, y0, x1, y1 = (int(v) for v in roi)
+    return max(0, x0), max(0, y0), min(width, x1), min(height, y1)
+
+
 class Evidence(ABC):
     """Object probability of a rectified image's region of interest."""
 
@@ -83,8 +89,12 @@ class HistogramEvidence(Evidence):
         self._bits = int(np.log2(bins))
         self._shift = 8 - self._bits
         self._band = EllipticDilation(band_px)
-        self.context_px = band_px
         self._posterior: dict[str, NDArray[np.float32]] = {}
+
+    @property
+    def context_px(self) -> int:
+        """`update` reads the band around the silhouette."""
+        return self.band_px
 
     def probability(self, side: str, rgb: NDArray[np.uint8], roi: Roi | None = None) -> NDArray[np.float32]:
         """Posterior of that camera's histograms; 0.5 everywhere before any update."""
@@ -183,7 +193,11 @@ class FusedEvidence(Evidence):
 
     def __init__(self, segnet: SegnetEvidence, histograms: HistogramEvidence | None = None, clip: float = 0.02):
         self.segnet, self.histograms, self.clip = segnet, histograms or HistogramEvidence(), clip
-        self.context_px = self.histograms.context_px
+
+    @property
+    def context_px(self) -> int:
+        """What the histograms' `update` reads."""
+        return self.histograms.context_px
 
     def probability(self, side: str, rgb: NDArray[np.uint8], roi: Roi | None = None) -> NDArray[np.float32]:
         """sigmoid(logit(p_network) + logit(p_histograms))."""

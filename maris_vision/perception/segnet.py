@@ -31,6 +31,7 @@ from torch import nn
 from torch.nn.utils.fusion import fuse_conv_bn_eval
 
 from maris_vision.errors import MarisError
+from maris_vision.perception.evidence import clip_roi
 
 log = logging.getLogger(__name__)
 
@@ -199,12 +200,6 @@ class ObjectSegmenter:
         with torch.inference_mode():
             x = torch.from_numpy(normalise(net_input))[None].contiguous(memory_format=self._memory_format)
             return self._model(x)[0].contiguous().numpy()
-
-
-def clip_roi(roi: tuple[int, int, int, int], width: int, height: int) -> tuple[int, int, int, int]:
-    """(x0, y0, x1, y1) clipped to a width x height image."""
-    x0, y0, x1, y1 = (int(v) for v in roi)
-    return max(0, x0), max(0, y0), min(width, x1), min(height, y1)
 
 
 def _sigmoid(x: NDArray[np.float32]) -> NDArray[np.float32]:

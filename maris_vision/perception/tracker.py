@@ -28,7 +28,7 @@ from maris_vision.objects import ObjectModel
 from maris_vision.perception.arm_mask import ArmMasker
 from maris_vision.perception.body import Body, projection
 from maris_vision.perception.detector import Detector
-from maris_vision.perception.evidence import Evidence, FusedEvidence, HistogramEvidence, Roi, SegnetEvidence
+from maris_vision.perception.evidence import Evidence, FusedEvidence, HistogramEvidence, Roi, SegnetEvidence, clip_roi
 from maris_vision.perception.frame import LiveFrame
 from maris_vision.perception.modalities.depth import DepthModality
 from maris_vision.perception.modalities.region import UNINFORMATIVE, EvidenceImage
@@ -136,14 +136,8 @@ class Tracker:
             clock.lap("arm_mask")
             return self._detect(rectified, masks, clock, timings)
         T_pred = self._T_rect_cam @ camera_motion @ invert_T(self._T_rect_cam) @ self._T_rect_obj
-        # Only what the evidence reads is rectified: each camera's ROI and the band around the
-        # silhouette the histograms learn from (evidence that needs a pose to work gets the whole image).
-        # The stereo sees nothing else either: it matches the object's pixels only (`object_only`).
-        # For a near pipe across the view (the slowest frames) that is 27 % fewer pixels than the
-        # rectangle covering both ROIs and the stereo strip, which it replaced; for a wide, flat ROI 23 % more.
         rois, span = self._rois(T_pred), self._depth_span(T_pred)
-        regions = {side: self._grown(roi, self.evidence.context_px) for side, roi in rois.items()}
-        rectified = self._rectify(frame, None if self.evidence.needs_pose else regions)
+        rectified = self._rectify(frame, self._regions(rois))
         clock.lap("rectify")
         masks = self.masker.masks(frame.joint_names, frame.joint_angles) if self.masker else None
         clock.lap("arm_mask")
@@ -171,11 +165,18 @@ class Tracker:
             out[side] = image
         return out
 
-    def _grown(self, roi: Roi, margin: int) -> Roi:
-        """The ROI grown by `margin` pixels on every side, clipped to the image."""
-        x0, y0, x1, y1 = roi
-        w, h = self.size
-        return max(0, x0 - margin), max(0, y0 - margin), min(w, x1 + margin), min(h, y1 + margin)
+    def _regions(self, rois: dict[str, Roi]) -> dict[str, Roi] | None:
+        """What tracking rectifies of each camera: its ROI and the band around the silhouette the evidence's
+        `update` reads (None: the whole images, for evidence that needs a pose to work at all).
+
+        The stereo sees nothing else either: it matches the object's pixels only (`object_only`). For a
+        near pipe across the view (the slowest frames) that is 27 % fewer pixels than the rectangle
+        covering both ROIs and the stereo strip, which it replaced; for a wide, flat ROI 23 % more.
+        """
+        if self.evidence.needs_pose:
+            return None
+        m, (w, h) = self.evidence.context_px, self.size
+        return {side: clip_roi((x0 - m, y0 - m, x1 + m, y1 + m), w, h) for side, (x0, y0, x1, y1) in rois.items()}
 
     def _strip_start(self, x0: int, near: float) -> int:
         """The first column the stereo strip of a ROI starting at x0 needs: the largest disparity (depth `near`) further left."""

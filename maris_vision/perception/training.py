@@ -37,6 +37,7 @@ from tqdm import tqdm
 from maris_vision.datasets.bop import BopStereoDataset
 from maris_vision.errors import MarisError
 from maris_vision.perception import segnet
+from maris_vision.perception.evidence import clip_roi
 from maris_vision.render.stereo import SIDES
 
 log = logging.getLogger(__name__)
@@ -142,7 +143,7 @@ def _add_image(cache: _Cache, rgb: NDArray[np.uint8], labels: NDArray[np.uint8],
     box = box_of(labels & OBJECT)
     if box is None or (box[2] - box[0]) * (box[3] - box[1]) < 16:
         return
-    x0, y0, x1, y1 = segnet.clip_roi(grow_box(box, CONTEXT_GROW, CONTEXT_GROW), width, height)
+    x0, y0, x1, y1 = clip_roi(grow_box(box, CONTEXT_GROW, CONTEXT_GROW), width, height)
     scale = min(1.0, CONTEXT_MAX_SIDE / max(x1 - x0, y1 - y0))
     size = (max(1, round((x1 - x0) * scale)), max(1, round((y1 - y0) * scale)))
     cache.crops.append(cv2.resize(rgb[y0:y1, x0:x1], size, interpolation=cv2.INTER_AREA))
@@ -183,7 +184,7 @@ def _roi_sample(cache: _Cache, i: int, rng: np.random.Generator) -> tuple[NDArra
     crop, labels = cache.crops[i], cache.crop_labels[i]
     gx, gy = rng.uniform(1.1, 1.5, 2)
     dx, dy = rng.uniform(-0.15, 0.15, 2)
-    x0, y0, x1, y1 = segnet.clip_roi(grow_box(cache.crop_boxes[i], gx, gy, dx, dy), crop.shape[1], crop.shape[0])
+    x0, y0, x1, y1 = clip_roi(grow_box(cache.crop_boxes[i], gx, gy, dx, dy), crop.shape[1], crop.shape[0])
     size = (segnet.ROI_INPUT, segnet.ROI_INPUT)
     image = cv2.resize(crop[y0:y1, x0:x1], size, interpolation=cv2.INTER_AREA)
     return image, cv2.resize(labels[y0:y1, x0:x1], size, interpolation=cv2.INTER_NEAREST)
@@ -430,7 +431,7 @@ def iou(pred: NDArray[np.bool_], truth: NDArray[np.bool_]) -> float:
 def _roi_iou(segmenter: segnet.ObjectSegmenter, item: _EvalItem) -> float:
     """IoU of the thresholded ROI probability against the mask inside the (clipped) ROI."""
     height, width = item.mask.shape
-    x0, y0, x1, y1 = segnet.clip_roi(item.roi, width, height)
+    x0, y0, x1, y1 = clip_roi(item.roi, width, height)
     prob = segmenter.probability(item.rgb, item.roi)
     return iou(prob >= 0.5, item.mask[y0:y1, x0:x1])
 

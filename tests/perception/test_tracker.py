@@ -105,7 +105,7 @@ def test_the_stereo_reads_only_the_rectified_rois(tracker, smoke_dataset):
     frame = live_frame(samples[2])
     T = tracker._T_rect_obj
     rois, span = tracker._rois(T), tracker._depth_span(T)
-    part = tracker._rectify(frame, {side: tracker._grown(roi, tracker.evidence.context_px) for side, roi in rois.items()})
+    part = tracker._rectify(frame, tracker._regions(rois))
     whole = tracker._rectify(frame, None)
     masks = tracker.masker.masks(frame.joint_names, frame.joint_angles)
     evidence = tracker._evidence(part, masks, rois, tracker.evidence)
