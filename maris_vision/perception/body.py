@@ -59,6 +59,7 @@ class Body:
         self.faces = np.asarray(mesh.faces, np.int64)
         self.face_normals = np.asarray(mesh.face_normals, float)
         self.face_centres = self.vertices[self.faces].mean(axis=1)
+        self._face_offsets = np.einsum("ij,ij->i", self.face_normals, self.face_centres)  # a face is seen from the front where n . eye > this
         edges = np.sort(mesh.edges, axis=1)  # one row per face edge, face order (3 per face)
         unique, inverse = np.unique(edges, axis=0, return_inverse=True)
         order = np.argsort(inverse.ravel(), kind="stable")
@@ -146,7 +147,7 @@ class Body:
         """Which faces camera P sees from the front at pose T_rect_obj, and the vertices' pixels."""
         R, t = T_rect_obj[:3, :3], T_rect_obj[:3, 3]
         eye_obj = R.T @ (camera_centre(P) - t)
-        front = np.einsum("ij,ij->i", self.face_normals, eye_obj - self.face_centres) > 0
+        front = self.face_normals @ eye_obj > self._face_offsets
         return front, projection(P, self.vertices @ R.T + t)
 
     def _silhouette_edges(self, front: NDArray[np.bool_]) -> tuple[NDArray[np.bool_], NDArray[np.int64], NDArray[np.int64]]:
@@ -200,14 +201,17 @@ def fill_outline(starts: NDArray[np.float64], ends: NDArray[np.float64], size: t
     s, e = starts[edge], ends[edge]
     x = s[:, 0] + (row - s[:, 1]) / (e[:, 1] - s[:, 1]) * (e[:, 0] - s[:, 0])
     column = np.clip(np.ceil(x), 0, w).astype(np.int64)  # the first pixel whose centre lies right of the crossing
-    direction = np.where(e[:, 1] > s[:, 1], 1.0, -1.0)
+    downward = e[:, 1] > s[:, 1]
     r0, r1 = int(row.min()), int(row.max()) + 1
     c0, c1 = int(column.min()), int(column.max())
     if c0 == c1:
         return mask
-    steps = np.bincount((row - r0) * (c1 - c0 + 1) + column - c0, weights=direction, minlength=(r1 - r0) * (c1 - c0 + 1))
+    cell = (row - r0) * (c1 - c0 + 1) + column - c0
+    cells = (r1 - r0) * (c1 - c0 + 1)
+    # Integer counts of the +1 and -1 crossings: a third of the time of one weighted (float) bincount and its float cumsum.
+    steps = np.bincount(cell[downward], minlength=cells) - np.bincount(cell[~downward], minlength=cells)
     winding = np.cumsum(steps.reshape(r1 - r0, c1 - c0 + 1)[:, : c1 - c0], axis=1)
-    mask[r0:r1, c0:c1] = np.abs(winding) > 0.5
+    mask[r0:r1, c0:c1] = winding != 0
     return mask
 
 

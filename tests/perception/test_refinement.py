@@ -102,6 +102,34 @@ def test_an_evidence_image_states_its_own_edge_bias(pipe):
     np.testing.assert_allclose(corrected.displacement, unbiased.displacement - 0.5)
 
 
+def test_line_fits_match_the_posterior_computed_from_float64_logarithms(pipe):
+    T = _pose()
+    further = T.copy()
+    further[:3, 3] *= 1.03
+    contour = pipe.contour(further, RIG.P1, RIG.size)
+    evidence = _evidence(pipe, T)["left"]
+    uv = projection(RIG.P1, contour.points_obj @ further[:3, :3].T + further[:3, 3])
+    p = UNBIASED.params
+    lines = UNBIASED.fit_lines(uv, contour.normals_uv, evidence, 1.0)
+    # The same posterior written out in the log domain, in float64, from the same samples.
+    steps = np.arange(p.samples) - (p.samples - 1) / 2.0
+    offsets = steps[p.offset_margin : p.samples - p.offset_margin]
+    at = uv[lines.index, None, :] + steps[None, :, None] * contour.normals_uv[lines.index, None, :]
+    samples = cv2.remap(evidence.probability, at[..., 0].astype(np.float32), at[..., 1].astype(np.float32), cv2.INTER_LINEAR)
+    prob = np.clip(samples.astype(np.float64), p.probability_clip, 1 - p.probability_clip)
+    h = 0.5 - 0.5 * np.tanh((steps[:, None] - offsets[None, :]) / (2.0 * p.slope_px))
+    log_like = np.log(prob[:, :, None] * h + (1 - prob[:, :, None]) * (1 - h)).sum(axis=1)
+    posterior = np.exp(log_like - log_like.max(axis=1, keepdims=True))
+    posterior /= posterior.sum(axis=1, keepdims=True)
+    np.testing.assert_allclose(lines.displacement, posterior @ offsets, atol=1e-4)
+    np.testing.assert_allclose(lines.variance, posterior @ offsets**2 - (posterior @ offsets) ** 2 + p.variance_floor_px2, atol=1e-3)
+
+
+def test_a_step_model_whose_likelihood_would_underflow_is_refused():
+    with pytest.raises(ValueError, match="underflow"):
+        RegionModality(RegionParams(samples=41, probability_clip=0.01))
+
+
 def test_huber_weights_bound_the_pull_of_a_far_edge(pipe):
     T = _pose()
     contour = pipe.contour(T, RIG.P1, RIG.size)

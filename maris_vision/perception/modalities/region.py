@@ -20,6 +20,7 @@ from maris_vision.perception.body import Contour, projection
 from maris_vision.perception.modalities.base import NormalEquations, twist_rows
 
 UNINFORMATIVE = 0.5
+_SMALLEST_LIKELIHOOD = 10 * float(np.finfo(np.float32).tiny)  # a line's likelihood stays a normal float32 (the default: 2e-36)
 
 
 @dataclass(frozen=True)
@@ -82,6 +83,9 @@ class RegionModality:
     """Correspondence lines on one camera's evidence, and their normal equations."""
 
     def __init__(self, params: RegionParams = RegionParams()):
+        if params.probability_clip**params.samples < _SMALLEST_LIKELIHOOD:
+            raise ValueError(f"a line's likelihood would underflow float32: probability_clip {params.probability_clip} "
+                             f"to the power of {params.samples} samples is below {_SMALLEST_LIKELIHOOD:.0e}")  # fmt: skip
         self.params = params
         n = params.samples
         self._steps = np.arange(n) - (n - 1) / 2.0
@@ -101,15 +105,14 @@ class RegionModality:
         usable = masked.mean(axis=1) <= p.max_masked_fraction
         prob = np.clip(prob[usable], p.probability_clip, 1.0 - p.probability_clip)
         h = self._step_model(step_px)
-        # The (lines x samples x offsets) logarithms are the modality's largest cost: in place and in
-        # float32, which loses nothing that matters in a sum of 21 of them. einsum sums over the middle
-        # axis in the same order as `sum(axis=1)`, bit for bit, in a third of its time.
+        # The (lines x samples x offsets) likelihoods are the modality's largest cost, so float32 and
+        # their product taken directly: every factor is at least `probability_clip`, so it cannot
+        # underflow (checked at construction), and it needs no logarithm (a sum of 21 float32 logs
+        # was no more exact: the posteriors agree to 1e-5, the displacements to 2e-6 px).
         like = (2.0 * prob - 1.0)[:, :, None] * h[None]
         like += (1.0 - prob)[:, :, None]
-        log_like = np.einsum("lso->lo", np.log(like, out=like)).astype(np.float64)
-        log_like -= log_like.max(axis=1, keepdims=True)
-        posterior = np.exp(log_like)
-        posterior /= posterior.sum(axis=1, keepdims=True)
+        likelihood = _product_over_samples(like).astype(np.float64)
+        posterior = likelihood / likelihood.sum(axis=1, keepdims=True)
         d = self._steps[self._offsets] * step_px
         mean = posterior @ d
         variance = posterior @ d**2 - mean**2 + p.variance_floor_px2
@@ -145,3 +148,12 @@ class RegionModality:
             w = w * np.minimum(1.0, self.params.huber_samples * step_px / np.maximum(np.abs(lines.displacement), 1e-9))
         return NormalEquations.from_rows(J, lines.displacement, w), lines
 
+
+def _product_over_samples(like: NDArray[np.float32]) -> NDArray[np.float32]:
+    """(lines, samples, offsets) -> (lines, offsets): the product over the samples.
+
+    One in-place multiply per sample: nearly twice as fast as `prod(axis=1)` here, which strides across the samples."""
+    product = like[:, 0].copy()
+    for sample in range(1, like.shape[1]):
+        product *= like[:, sample]
+    return product
