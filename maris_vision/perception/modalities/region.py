@@ -20,7 +20,7 @@ from maris_vision.perception.body import Contour, projection
 from maris_vision.perception.modalities.base import NormalEquations, twist_rows
 
 UNINFORMATIVE = 0.5
-_SMALLEST_LIKELIHOOD = 10 * float(np.finfo(np.float32).tiny)  # a line's likelihood stays a normal float32 (the default: 2e-36)
+_SMALLEST_LIKELIHOOD = 10 * float(np.finfo(np.float32).tiny)  # a line's likelihood stays a normal float32 (the defaults: 0.02**21 = 2e-36)
 
 
 @dataclass(frozen=True)
@@ -106,9 +106,9 @@ class RegionModality:
         prob = np.clip(prob[usable], p.probability_clip, 1.0 - p.probability_clip)
         h = self._step_model(step_px)
         # The (lines x samples x offsets) likelihoods are the modality's largest cost, so float32 and
-        # their product taken directly: every factor is at least `probability_clip`, so it cannot
-        # underflow (checked at construction), and it needs no logarithm (a sum of 21 float32 logs
-        # was no more exact: the posteriors agree to 1e-5, the displacements to 2e-6 px).
+        # their product taken directly, without logarithms: every factor is at least `probability_clip`,
+        # so it cannot underflow (checked at construction). The displacements agree with a float64
+        # log-domain computation to 3e-7 px, and with the float32 sum of logarithms this replaced to 2e-6 px.
         like = (2.0 * prob - 1.0)[:, :, None] * h[None]
         like += (1.0 - prob)[:, :, None]
         likelihood = _product_over_samples(like).astype(np.float64)
