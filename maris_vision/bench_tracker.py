@@ -142,7 +142,9 @@ def speed_section(dataset: Path, scenes: int = 4) -> str:
     torch.set_num_threads(1)
     cv2.setNumThreads(1)
     try:
+        reference_before = reference_workload_ms()
         tracking, init, stages = _time_tracker(dataset, scenes)
+        reference_after = reference_workload_ms()
     finally:
         torch.set_num_threads(threads[0])
         cv2.setNumThreads(threads[1])
@@ -160,11 +162,34 @@ def speed_section(dataset: Path, scenes: int = 4) -> str:
         f"over {len(tracking)} frames (targets <= 30 / <= 60 ms).",
         f"- initialisation from nothing (detection frames): median **{np.median(init):.0f} ms**, max {np.max(init):.0f} ms "
         f"over {len(init)} (target <= 300 ms).",
+        f"- this VM's speed at the time: a fixed one-thread workload (OpenCV blur, numpy exp/log, a torch convolution; "
+        f"`reference_workload_ms`) took {reference_before:.2f} ms before and {reference_after:.2f} ms after the timing. "
+        "This machine's speed drifts by up to a third within an hour: compare speed figures from different runs only with this beside them.",
         "",
         "| stage (tracking frames) | median ms | p99 ms |",
         "| --- | ---: | ---: |",
         *stage_rows,
     ])  # fmt: skip
+
+
+def reference_workload_ms(repeats: int = 101) -> float:
+    """Median time of a fixed mix of OpenCV, numpy and torch work (run with one thread): the machine's speed just now."""
+    import torch
+
+    rng = np.random.default_rng(0)
+    image = rng.integers(0, 256, (480, 640, 3), dtype=np.uint8)
+    values = rng.random(100_000)
+    activations = torch.from_numpy(rng.standard_normal((1, 16, 128, 128), dtype=np.float32))
+    kernel = torch.from_numpy(rng.standard_normal((16, 16, 3, 3), dtype=np.float32))
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        cv2.GaussianBlur(image, (0, 0), 2.0)
+        np.exp(np.log(values + 1.0))
+        with torch.inference_mode():
+            torch.nn.functional.conv2d(activations, kernel, padding=1)
+        times.append(time.perf_counter() - start)
+    return 1e3 * float(np.median(times))
 
 
 def _time_tracker(dataset_dir: Path, scenes: int) -> tuple[list[float], list[float], dict[str, list[float]]]:
