@@ -102,27 +102,38 @@ def test_an_evidence_image_states_its_own_edge_bias(pipe):
     np.testing.assert_allclose(corrected.displacement, unbiased.displacement - 0.5)
 
 
-def test_line_fits_match_the_posterior_computed_from_float64_logarithms(pipe):
+@pytest.mark.parametrize("step_px, hard", [(1.0, False), (4.0, False), (1.0, True)])
+def test_line_fits_match_the_posterior_computed_from_float64_logarithms(pipe, step_px, hard):
     T = _pose()
     further = T.copy()
     further[:3, 3] *= 1.03
     contour = pipe.contour(further, RIG.P1, RIG.size)
-    evidence = _evidence(pipe, T)["left"]
+    if hard:  # certain pixels (clipped to probability_clip) inside a region of interest, the arm masking a corner
+        x0, y0, x1, y1 = 100, 60, 560, 420
+        arm = np.zeros(RIG.size[::-1], bool)
+        arm[:240, :320] = True
+        evidence = EvidenceImage.of(pipe.coverage(T, RIG.P1, RIG.size)[y0:y1, x0:x1].round(), (x0, y0, x1, y1), arm)
+    else:
+        evidence = _evidence(pipe, T)["left"]
     uv = projection(RIG.P1, contour.points_obj @ further[:3, :3].T + further[:3, 3])
     p = UNBIASED.params
-    lines = UNBIASED.fit_lines(uv, contour.normals_uv, evidence, 1.0)
+    lines = UNBIASED.fit_lines(uv, contour.normals_uv, evidence, step_px)
+    assert len(lines.index) > 50
     # The same posterior written out in the log domain, in float64, from the same samples.
     steps = np.arange(p.samples) - (p.samples - 1) / 2.0
     offsets = steps[p.offset_margin : p.samples - p.offset_margin]
-    at = uv[lines.index, None, :] + steps[None, :, None] * contour.normals_uv[lines.index, None, :]
-    samples = cv2.remap(evidence.probability, at[..., 0].astype(np.float32), at[..., 1].astype(np.float32), cv2.INTER_LINEAR)
+    at = uv[lines.index, None, :] + step_px * steps[None, :, None] * contour.normals_uv[lines.index, None, :]
+    mapx, mapy = (at[..., 0] - evidence.x0).astype(np.float32), (at[..., 1] - evidence.y0).astype(np.float32)
+    samples = cv2.remap(evidence.probability, mapx, mapy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0.5)
     prob = np.clip(samples.astype(np.float64), p.probability_clip, 1 - p.probability_clip)
-    h = 0.5 - 0.5 * np.tanh((steps[:, None] - offsets[None, :]) / (2.0 * p.slope_px))
+    slope = max(p.slope_px / step_px, 0.5)
+    h = 0.5 - 0.5 * np.tanh((steps[:, None] - offsets[None, :]) / (2.0 * slope))
     log_like = np.log(prob[:, :, None] * h + (1 - prob[:, :, None]) * (1 - h)).sum(axis=1)
     posterior = np.exp(log_like - log_like.max(axis=1, keepdims=True))
     posterior /= posterior.sum(axis=1, keepdims=True)
-    np.testing.assert_allclose(lines.displacement, posterior @ offsets, atol=1e-4)
-    np.testing.assert_allclose(lines.variance, posterior @ offsets**2 - (posterior @ offsets) ** 2 + p.variance_floor_px2, atol=1e-3)
+    np.testing.assert_allclose(lines.displacement, step_px * (posterior @ offsets), atol=1e-4)
+    variance = step_px**2 * (posterior @ offsets**2 - (posterior @ offsets) ** 2) + p.variance_floor_px2
+    np.testing.assert_allclose(lines.variance, variance, atol=2e-3)
 
 
 def test_a_step_model_whose_likelihood_would_underflow_is_refused():

@@ -106,9 +106,11 @@ class RegionModality:
         prob = np.clip(prob[usable], p.probability_clip, 1.0 - p.probability_clip)
         h = self._step_model(step_px)
         # The (lines x samples x offsets) likelihoods are the modality's largest cost, so float32 and
-        # their product taken directly, without logarithms: every factor is at least `probability_clip`,
-        # so it cannot underflow (checked at construction). The displacements agree with a float64
-        # log-domain computation to 3e-7 px, and with the float32 sum of logarithms this replaced to 2e-6 px.
+        # their product taken directly, without logarithms: every factor lies between p and 1 - p, so
+        # (up to rounding) at least `probability_clip`, and the product cannot underflow (checked at
+        # construction). On 50 line fits captured while tracking, the displacements agree with the
+        # float32 sum of logarithms this replaced to 2e-6 px; on the tests' synthetic evidence, with a
+        # float64 log-domain computation to 2e-6 px.
         like = (2.0 * prob - 1.0)[:, :, None] * h[None]
         like += (1.0 - prob)[:, :, None]
         likelihood = _product_over_samples(like).astype(np.float64)
