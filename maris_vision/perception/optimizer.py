@@ -93,6 +93,7 @@ class Optimizer:
         total = NormalEquations.zero()
         moved = np.zeros(6)  # the twist from the start, to first order: what the prior pulls back
         schedule = steps_px or p.steps_px
+        finest = min(schedule)
         taken = 0
         for i, step in enumerate(schedule):
             if i in p.contour_at or not contours:
@@ -112,7 +113,7 @@ class Optimizer:
             T = T_next
             moved += xi
             taken += 1
-            if step == min(schedule) and np.linalg.norm(xi[:3]) < p.converged_rotation_rad and np.linalg.norm(xi[3:]) < p.converged_translation_m:
+            if step == finest and np.linalg.norm(xi[:3]) < p.converged_rotation_rad and np.linalg.norm(xi[3:]) < p.converged_translation_m:
                 break
         return Refinement(T, total, contours, lines, taken)
 
