@@ -53,13 +53,8 @@ class SegnetEvidence(Evidence):
     edge_bias_px = -0.41  # it segments slightly thin (half-resolution output, upsampled)
 
     def __init__(self, weights: str | Path | None = None):
-        import torch
-
         from maris_vision.perception.segnet import ObjectSegmenter  # torch loads only when the network is used
 
-        # One thread: the tracker's speed targets are per core, and with a fixed thread count the
-        # network's output (and so every estimate) does not depend on how many cores the machine has.
-        torch.set_num_threads(1)
         self.segmenter = ObjectSegmenter(weights)
         # The first inference of each input shape is slow (allocation, kernel selection): pay it here,
         # not in the first frame's initialisation.

@@ -12,14 +12,16 @@ across the view) keeps resolution across its short side, and training sees exact
 distortion. The whole image goes in at `FULL_INPUT_LONG_SIDE` with its aspect kept. Each input is
 normalised per channel by its own mean and standard deviation, so the water's colour cast and the
 light level do not reach the net. The probability at the net's output resolution (half its input)
-is resized bilinearly to the ROI's pixel size. For speed on one core the model is run with batch
-norm folded into the convolutions, in channels-last layout, as a frozen TorchScript trace.
+is resized bilinearly to the ROI's pixel size. For speed on one core the model runs in OpenCV's DNN
+module, from an ONNX graph exported at load time with batch norm folded into the convolutions.
 """
 
 from __future__ import annotations
 
+import io
 import logging
 import warnings
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -100,26 +102,41 @@ def fuse_batchnorm(model: nn.Module) -> nn.Module:
     return model
 
 
-def compile_for_inference(model: SegNet) -> torch.jit.ScriptModule:
-    """The model with batch norm folded, in channels-last layout, traced and frozen by TorchScript (fastest on one core)."""
-    # channels_last spares oneDNN a layout reorder around every convolution (about 2x here).
-    model = fuse_batchnorm(model.eval()).to(memory_format=torch.channels_last)
-    # TorchScript is deprecated in favour of torch.compile, which needs a C++ compiler at run time;
-    # a traced, frozen graph needs nothing and is the fastest at this size on one core.
+def to_onnx(model: SegNet) -> bytes:
+    """The model with batch norm folded, as an ONNX graph whose batch size and image size are free."""
+    # The exporter used is torch's TorchScript-based one: deprecated in favour of torch.export, which
+    # needs onnxscript, but it handles this plain feed-forward graph exactly (test_segnet).
+    model = fuse_batchnorm(model.eval())
+    buffer = io.BytesIO()
     with torch.inference_mode(), warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)
-        example = torch.zeros(1, 3, ROI_INPUT, ROI_INPUT).contiguous(memory_format=torch.channels_last)
-        return torch.jit.freeze(torch.jit.trace(model, example))
+        torch.onnx.export(model, torch.zeros(1, 3, ROI_INPUT, ROI_INPUT), buffer, dynamo=False, opset_version=17,
+                          input_names=["image"], output_names=["logits"],
+                          dynamic_axes={"image": {0: "n", 2: "h", 3: "w"}, "logits": {0: "n", 2: "h2", 3: "w2"}})  # fmt: skip
+    return buffer.getvalue()
+
+
+class OpenCVNet:
+    """An ONNX graph run by OpenCV's DNN module: (N,3,H,W) float32 in, its one output out."""
+
+    def __init__(self, onnx_graph: bytes):
+        # One 128 x 128 input on one core of the 2-core CI VM: 1.5 ms, against 3.0-3.4 ms for the same
+        # graph in torch as a frozen TorchScript trace in channels-last layout (the fastest torch gave).
+        self._net = cv2.dnn.readNetFromONNX(np.frombuffer(onnx_graph, np.uint8))
+
+    def __call__(self, x: NDArray[np.float32]) -> NDArray[np.float32]:
+        """The graph's output for one input batch."""
+        self._net.setInput(x)
+        return self._net.forward()
 
 
 def normalise(rgb: NDArray[np.uint8]) -> NDArray[np.float32]:
     """HxWx3 uint8 -> 3xHxW float32 with zero mean and unit standard deviation per channel."""
-    mean, std = (v.ravel().astype(np.float32) for v in cv2.meanStdDev(rgb))
+    mean, std = (v.ravel() for v in cv2.meanStdDev(rgb))
     scale = 1.0 / np.maximum(std, 4.0)  # floor: a flat patch is not blown up to noise
-    x = rgb.transpose(2, 0, 1).astype(np.float32)
-    x -= mean[:, None, None]
-    x *= scale[:, None, None]
-    return x
+    # One pass in OpenCV, (x - mean) * scale and the layout change: a fifth of the time of numpy's.
+    params = cv2.dnn.Image2BlobParams(scalefactor=tuple(scale), mean=tuple(mean), ddepth=cv2.CV_32F)
+    return cv2.dnn.blobFromImageWithParams(rgb, params)[0]
 
 
 def full_input_size(width: int, height: int) -> tuple[int, int]:
@@ -162,15 +179,19 @@ class ObjectSegmenter:
         """Load the weights (None: the committed ones); MarisError naming a missing or corrupt file."""
         self.weights = Path(weights) if weights is not None else DEFAULT_WEIGHTS
         model, self.meta = load_model(self.weights)
-        self._model: nn.Module | torch.jit.ScriptModule = compile_for_inference(model)
-        self._memory_format = torch.channels_last
+        self._forward: Callable[[NDArray[np.float32]], NDArray[np.float32]] = OpenCVNet(to_onnx(model))
 
     @classmethod
     def from_model(cls, model: SegNet) -> ObjectSegmenter:
-        """A segmenter around an in-memory model (used as is: put it in eval mode first)."""
+        """A segmenter around an in-memory torch model (used as is: put it in eval mode first)."""
         segmenter = cls.__new__(cls)
-        segmenter.weights, segmenter.meta, segmenter._model = None, {}, model
-        segmenter._memory_format = torch.contiguous_format
+        segmenter.weights, segmenter.meta = None, {}
+
+        def forward(x: NDArray[np.float32]) -> NDArray[np.float32]:
+            with torch.inference_mode():
+                return model(torch.from_numpy(x)).numpy()
+
+        segmenter._forward = forward
         return segmenter
 
     def probability(self, rgb: NDArray[np.uint8], roi: tuple[int, int, int, int] | None = None) -> NDArray[np.float32]:
@@ -197,9 +218,7 @@ class ObjectSegmenter:
 
     def logits(self, net_input: NDArray[np.uint8]) -> NDArray[np.float32]:
         """(2, h/2, w/2) logits of an image already at the network's input size (sides multiples of 16)."""
-        with torch.inference_mode():
-            x = torch.from_numpy(normalise(net_input))[None].contiguous(memory_format=self._memory_format)
-            return self._model(x)[0].contiguous().numpy()
+        return self._forward(normalise(net_input)[None])[0]
 
 
 def _sigmoid(x: NDArray[np.float32]) -> NDArray[np.float32]:

@@ -87,12 +87,12 @@ def test_probability_shapes_and_range(random_weights):
     np.testing.assert_array_equal(both[0], seg.probability(rgb, (0, 0, 64, 48)))
 
 
-def test_compiled_model_matches_the_module(random_weights):
+def test_opencv_network_matches_the_torch_module(random_weights):
     model, _ = segnet.load_model(random_weights)
-    compiled, eager = segnet.ObjectSegmenter(random_weights), segnet.ObjectSegmenter.from_model(model)
+    opencv, eager = segnet.ObjectSegmenter(random_weights), segnet.ObjectSegmenter.from_model(model)
     rgb = np.random.default_rng(1).integers(0, 256, (480, 640, 3), dtype=np.uint8)
     for roi in [(30, 40, 230, 140), None]:
-        np.testing.assert_allclose(compiled.probability(rgb, roi), eager.probability(rgb, roi), atol=1e-4)
+        np.testing.assert_allclose(opencv.probability(rgb, roi), eager.probability(rgb, roi), atol=1e-4)
 
 
 def test_weights_errors_name_the_file(tmp_path):
