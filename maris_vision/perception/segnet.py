@@ -18,6 +18,8 @@ module, from an ONNX graph exported at load time with batch norm folded into the
 
 from __future__ import annotations
 
+import copy
+import importlib.util
 import io
 import logging
 import warnings
@@ -103,13 +105,17 @@ def fuse_batchnorm(model: nn.Module) -> nn.Module:
 
 
 def to_onnx(model: SegNet) -> bytes:
-    """The model with batch norm folded, as an ONNX graph whose batch size and image size are free."""
-    # The exporter used is torch's TorchScript-based one: deprecated in favour of torch.export, which
-    # needs onnxscript, but it handles this plain feed-forward graph exactly (test_segnet).
-    model = fuse_batchnorm(model.eval())
+    """A copy of the model with batch norm folded, as an ONNX graph whose batch size and image size are free."""
+    if importlib.util.find_spec("onnx") is None:  # torch's exporter needs it; say so rather than torch's traceback
+        raise MarisError("the onnx package is missing (it is a dependency: re-run scripts/setup-env)")
+    model = fuse_batchnorm(copy.deepcopy(model).eval())
     buffer = io.BytesIO()
     with torch.inference_mode(), warnings.catch_warnings():
-        warnings.simplefilter("ignore", DeprecationWarning)
+        # The exporter used is torch's TorchScript-based one: deprecated in favour of torch.export, which
+        # needs onnxscript, but it handles this plain feed-forward graph exactly (test_segnet). Only its
+        # two deprecation notices are silenced, so that other warnings still show.
+        warnings.filterwarnings("ignore", "You are using the legacy TorchScript-based ONNX export", DeprecationWarning)
+        warnings.filterwarnings("ignore", "The feature will be removed", DeprecationWarning)
         torch.onnx.export(model, torch.zeros(1, 3, ROI_INPUT, ROI_INPUT), buffer, dynamo=False, opset_version=17,
                           input_names=["image"], output_names=["logits"],
                           dynamic_axes={"image": {0: "n", 2: "h", 3: "w"}, "logits": {0: "n", 2: "h2", 3: "w2"}})  # fmt: skip
@@ -173,7 +179,11 @@ def load_model(path: str | Path) -> tuple[SegNet, dict[str, Any]]:
 
 
 class ObjectSegmenter:
-    """Per-pixel object probability from a rectified RGB image (torch, CPU, one thread)."""
+    """Per-pixel object probability from a rectified RGB image (OpenCV's DNN module on the CPU; `from_model`: torch).
+
+    The network runs on OpenCV's threads (`cv2.setNumThreads`; the speed bench pins one). Its output
+    does not depend on their number: bit-identical with 1, 2 and 4 threads on this project's VM.
+    """
 
     def __init__(self, weights: str | Path | None = None):
         """Load the weights (None: the committed ones); MarisError naming a missing or corrupt file."""

@@ -95,6 +95,24 @@ def test_opencv_network_matches_the_torch_module(random_weights):
         np.testing.assert_allclose(opencv.probability(rgb, roi), eager.probability(rgb, roi), atol=1e-4)
 
 
+def test_normalise_is_per_channel_standardisation():
+    """OpenCV's one-pass blob equals the formula written out, also for views (crops, flips) and a flat patch."""
+    rgb = np.random.default_rng(2).integers(0, 256, (90, 130, 3), dtype=np.uint8)
+    for image in (rgb, rgb[10:70, 20:110], rgb[:, ::-1], rgb[..., ::-1], np.full((32, 48, 3), 77, np.uint8)):
+        x = image.reshape(-1, 3).astype(np.float64)
+        expected = ((x - x.mean(axis=0)) / np.maximum(x.std(axis=0), 4.0)).reshape(image.shape).transpose(2, 0, 1)
+        got = segnet.normalise(image)
+        assert got.shape == (3, *image.shape[:2]) and got.dtype == np.float32
+        np.testing.assert_allclose(got, expected, atol=1e-5)
+
+
+def test_missing_onnx_is_a_clear_error(random_weights, monkeypatch):
+    find_spec = segnet.importlib.util.find_spec
+    monkeypatch.setattr(segnet.importlib.util, "find_spec", lambda name, *a: None if name == "onnx" else find_spec(name, *a))
+    with pytest.raises(MarisError, match="onnx package is missing"):
+        segnet.ObjectSegmenter(random_weights)
+
+
 def test_weights_errors_name_the_file(tmp_path):
     missing = tmp_path / "none.pt"
     with pytest.raises(MarisError, match="none.pt"):
