@@ -38,6 +38,7 @@ VARIANTS = {  # label -> tracker switches
     "--no-arm-mask": {"arm_mask": False},
     "--no-segnet": {"segnet": False},
     "--no-depth": {"depth": False},
+    "--no-remember-orientation": {"remember_orientation": False},
     "with preprocessing": {"preprocess": True},
 }
 

@@ -84,8 +84,9 @@ def _eval(args: argparse.Namespace) -> None:
 
 
 def _switches(args: argparse.Namespace) -> dict[str, bool]:
-    """The tracker switches turned off on the command line (--no-arm-mask, --no-preprocess, --no-segnet)."""
-    return {name: False for name in ("arm_mask", "preprocess", "segnet", "depth") if getattr(args, f"no_{name}", False)}
+    """The tracker switches turned off on the command line (--no-arm-mask, --no-preprocess, --no-segnet, ...)."""
+    names = ("arm_mask", "preprocess", "segnet", "depth", "remember_orientation")
+    return {name: False for name in names if getattr(args, f"no_{name}", False)}
 
 
 def _train(args: argparse.Namespace) -> None:
@@ -196,6 +197,8 @@ def _add_switches(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-preprocess", action="store_true", help="tracker ablation: no lighting preprocessing")
     parser.add_argument("--no-segnet", action="store_true", help="tracker ablation: colour histograms, not the network")
     parser.add_argument("--no-depth", action="store_true", help="tracker ablation: no stereo depth modality")
+    parser.add_argument("--no-remember-orientation", action="store_true",
+                        help="tracker ablation: predict the orientation from the last estimate, not the world-frame memory")  # fmt: skip
 
 
 def build_parser() -> argparse.ArgumentParser:

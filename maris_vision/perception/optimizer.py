@@ -9,7 +9,7 @@ which is damped hard: that rotation is unobservable, so it must not move.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -66,6 +66,9 @@ class Refinement:
     contours: dict[str, Contour]
     lines: dict[str, LineFit]
     iterations: int
+    # The twist the data alone (no prior) would still move the refined pose by, linearised at the last
+    # iteration; a symmetric body's spin held. Where a prior held the pose, this is how hard the data pull.
+    data_pull: NDArray[np.float64] = field(default_factory=lambda: np.zeros(6))
 
 
 class Optimizer:
@@ -78,15 +81,19 @@ class Optimizer:
         self.region = region or RegionModality()
         self.depth = depth
         self.params = params
-        damping = np.diag([params.rotation_damping] * 3 + [params.translation_damping] * 3)
+        self._spin_hold = np.zeros((6, 6))
         for axis in body.symmetry_axes:
-            damping[:3, :3] += params.symmetry_damping * np.outer(axis, axis)
-        self.damping = damping
+            self._spin_hold[:3, :3] += params.symmetry_damping * np.outer(axis, axis)
+        self.damping = np.diag([params.rotation_damping] * 3 + [params.translation_damping] * 3) + self._spin_hold
 
     def refine(self, T_rect_obj: NDArray[np.float64], evidence: dict[str, EvidenceImage],
-               steps_px: tuple[float, ...] | None = None, disparity: DisparityImage | None = None) -> Refinement:  # fmt: skip
-        """Run the iteration schedule (or `steps_px`) from T_rect_obj; with `disparity`, the depth modality joins."""
+               steps_px: tuple[float, ...] | None = None, disparity: DisparityImage | None = None,
+               prior: NDArray[np.float64] | None = None) -> Refinement:  # fmt: skip
+        """Run the iteration schedule (or `steps_px`) from T_rect_obj; with `disparity`, the depth modality joins.
+
+        `prior`: information (6x6, object-frame twist) about the start pose, added to the damping."""
         p = self.params
+        damping = self.damping if prior is None else self.damping + prior
         T = np.array(T_rect_obj, dtype=float)
         contours: dict[str, Contour] = {}
         lines: dict[str, LineFit] = {}
@@ -95,6 +102,7 @@ class Optimizer:
         schedule = steps_px or p.steps_px
         finest = min(schedule)
         taken = 0
+        last_step = np.zeros(6)
         for i, step in enumerate(schedule):
             if i in p.contour_at or not contours:
                 contours = {side: self.body.contour(T, P, self.size, max_points=p.contour_points) for side, P in self.projections.items()}
@@ -106,16 +114,18 @@ class Optimizer:
                 total = total + self.depth.equations(T, disparity, p.depth_gate_m)
             if total.count < 6:
                 break
-            xi = _clamp(np.linalg.solve(total.H + self.damping, total.g - self.damping @ moved), p.max_rotation_step, p.max_translation_step)
+            xi = _clamp(np.linalg.solve(total.H + damping, total.g - damping @ moved), p.max_rotation_step, p.max_translation_step)
             T_next = T @ se3_exp(xi)
             if self.too_near_camera(T_next):
                 break  # diverging through the camera (a hypothesis far from any fit): projections would be meaningless
             T = T_next
             moved += xi
+            last_step = xi
             taken += 1
             if step == finest and np.linalg.norm(xi[:3]) < p.converged_rotation_rad and np.linalg.norm(xi[3:]) < p.converged_translation_m:
                 break
-        return Refinement(T, total, contours, lines, taken)
+        data_pull = np.linalg.solve(total.H + self._spin_hold + 1e-3 * np.eye(6), total.g) - last_step
+        return Refinement(T, total, contours, lines, taken, data_pull)
 
     def too_near_camera(self, T_rect_obj: NDArray[np.float64]) -> bool:
         """True when part of the body (its bounding box) lies nearer the camera than `min_depth_m`, or behind it."""

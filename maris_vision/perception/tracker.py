@@ -33,6 +33,7 @@ from maris_vision.perception.frame import LiveFrame
 from maris_vision.perception.modalities.depth import DepthModality
 from maris_vision.perception.modalities.region import UNINFORMATIVE, EvidenceImage
 from maris_vision.perception.optimizer import Optimizer, OptimizerParams, Refinement
+from maris_vision.perception.orientation_memory import OrientationMemory, OrientationMemoryParams
 from maris_vision.perception.preprocess import Preprocessor
 from maris_vision.perception.roi_stereo import DisparityImage, RoiStereo
 from maris_vision.perception.quality import confidence_from_iou, covariance_cam, silhouette_iou, stability
@@ -53,6 +54,7 @@ class TrackerConfig:
     fuse_histograms: bool = True  # the network's vote and colour histograms' combined
     preprocess: bool = False  # backscatter removal, white balance, CLAHE on the ROI: off, it measured worse (docs/benchmarks.md)
     depth: bool = True  # stereo depth on the ROI joins the region modality
+    remember_orientation: bool = True  # predict the resting object's orientation from its world-frame memory
     roi_growth: float = 0.25  # ROI = predicted silhouette box grown by this share of its size...
     roi_pad_px: int = 12  # ...plus this many pixels
     accept_iou: float = 0.6  # below this in either camera the frame's estimate is rejected
@@ -60,6 +62,7 @@ class TrackerConfig:
     covariance_inflation: float = 4.0
     settle_frames: int = 3  # confidence ramps up over this many tracked frames after a detection
     optimizer: OptimizerParams = field(default_factory=OptimizerParams)
+    orientation_memory: OrientationMemoryParams = field(default_factory=OrientationMemoryParams)
 
 
 @dataclass(frozen=True)
@@ -95,18 +98,21 @@ class Tracker:
         self.stereo = RoiStereo()
         self.optimizer = Optimizer(self.body, {"left": rig.P1, "right": rig.P2}, self.size, depth=depth, params=config.optimizer)
         self.detector = Detector(self.body, self.optimizer, segnet)
+        self.orientation = OrientationMemory(self.body.symmetry_axes, config.orientation_memory) if config.remember_orientation else None
         self.reset()
 
     def reset(self) -> None:
         """Forget the object's pose: the next frame starts a search."""
         self.state = "searching"
         self._T_rect_obj: NDArray[np.float64] | None = None
-        self._T_world_cam_prev: NDArray[np.float64] | None = None
+        self._T_world_cam: NDArray[np.float64] | None = None  # navigation's camera pose at the latest frame
         self._last_stamp_ns: int | None = None
         self._rejections = 0
         self._settled = 0  # consecutive tracked frames since the last detection, up to settle_frames
         self._covariance = np.diag([1.0] * 3 + [np.pi**2 / 3] * 3)
         self.evidence.reset()
+        if self.orientation is not None:
+            self.orientation.reset()
 
     def process(self, frame: LiveFrame) -> PoseEstimate:
         """One stereo frame in, one pose estimate out (never raises for bad data)."""
@@ -126,8 +132,8 @@ class Tracker:
             return self._estimate("lost", 0.0, timings, problem)
         self._last_stamp_ns = int(frame.stamp_ns)
         T_world_cam = np.asarray(frame.T_world_vehicle_nav, float) @ self.rig.T_vehicle_cam_left
-        camera_motion = None if self._T_world_cam_prev is None else invert_T(T_world_cam) @ self._T_world_cam_prev
-        self._T_world_cam_prev = T_world_cam
+        camera_motion = None if self._T_world_cam is None else invert_T(T_world_cam) @ self._T_world_cam
+        self._T_world_cam = T_world_cam
         searching = self._T_rect_obj is None or self.state == "lost" or (self.evidence.needs_pose and self.state != "tracking")
         if searching or camera_motion is None:
             rectified = self._rectify(frame, None)
@@ -136,6 +142,12 @@ class Tracker:
             clock.lap("arm_mask")
             return self._detect(rectified, masks, clock, timings)
         T_pred = self._T_rect_cam @ camera_motion @ invert_T(self._T_rect_cam) @ self._T_rect_obj
+        prior = None
+        if self.orientation is not None and self.orientation.active:
+            R_pred, rotation_information = self.orientation.prediction(self._R_world_rect(T_world_cam))
+            T_pred = make_T(R_pred, T_pred[:3, 3])
+            prior = np.zeros((6, 6))
+            prior[:3, :3] = rotation_information
         rois, span = self._rois(T_pred), self._depth_span(T_pred)
         rectified = self._rectify(frame, self._regions(rois))
         clock.lap("rectify")
@@ -145,7 +157,7 @@ class Tracker:
         clock.lap("evidence")
         disparity = self._disparity(rectified, masks, evidence, rois["left"], span) if self.config.depth else None
         clock.lap("stereo")
-        refined = self.optimizer.refine(T_pred, evidence, disparity=disparity)
+        refined = self.optimizer.refine(T_pred, evidence, disparity=disparity, prior=prior)
         clock.lap("refine")
         estimate = self._judge(refined, evidence, rectified, masks, timings, fallback=T_pred)
         clock.lap("judge")
@@ -220,6 +232,7 @@ class Tracker:
             self._covariance = covariance_cam(refined.equations.H, R_cam_obj, self.config.covariance_inflation, self.body.symmetry_axes)
             for side in SIDES:
                 self.evidence.update(side, rectified[side], refined.contours[side].silhouette, None if masks is None else masks[side])
+            self._remember_orientation(refined, detected=fallback is None)
             confidence = confidence_from_iou(iou) * steady * self._settled / self.config.settle_frames
             return self._estimate("tracking", confidence, timings)
         self._rejections += 1
@@ -228,6 +241,19 @@ class Tracker:
         if self._rejections >= self.config.lost_after or self._T_rect_obj is None:
             self.state = "lost"
         return self._estimate(self.state, 0.0, timings, f"silhouette IoU {iou:.2f} too low")
+
+    def _R_world_rect(self, T_world_cam: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The rectified left frame's orientation in navigation's world frame."""
+        return T_world_cam[:3, :3] @ self._T_rect_cam[:3, :3].T
+
+    def _remember_orientation(self, refined: Refinement, detected: bool) -> None:
+        """Show the orientation memory an accepted estimate (a detection starts it afresh)."""
+        if self.orientation is None or self._T_world_cam is None:
+            return
+        if detected:
+            self.orientation.reset()
+        R_world_obj = self._R_world_rect(self._T_world_cam) @ refined.T_rect_obj[:3, :3]
+        self.orientation.observe(R_world_obj, refined.equations.H, refined.data_pull, self.config.optimizer.translation_damping)
 
     def _evidence(self, rectified, masks, rois: dict[str, Roi], provider: Evidence) -> dict[str, EvidenceImage]:
         """Object probability of each camera's ROI, arm pixels masked."""

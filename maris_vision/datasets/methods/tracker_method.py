@@ -15,7 +15,7 @@ from maris_vision.rig import StereoRig
 from maris_vision.robot import UVMSModel
 
 # The switches of `maris eval` (--no-arm-mask, --no-preprocess, --no-segnet): TrackerConfig fields.
-SWITCHES = ("arm_mask", "preprocess", "segnet", "depth", "fuse_histograms")
+SWITCHES = ("arm_mask", "preprocess", "segnet", "depth", "fuse_histograms", "remember_orientation")
 
 
 class TrackerMethod(Method):
