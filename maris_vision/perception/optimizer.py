@@ -9,7 +9,7 @@ which is damped hard: that rotation is unobservable, so it must not move.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -59,16 +59,17 @@ class OptimizerParams:
 
 @dataclass
 class Refinement:
-    """The refined pose, its data-only normal equations, the last iteration's evidence fit and how many steps it took."""
+    """The refined pose, its data-only normal equations, the last iteration's evidence fit, how many steps
+    it took, and how far the data would still pull it."""
 
     T_rect_obj: NDArray[np.float64]
     equations: NormalEquations
     contours: dict[str, Contour]
     lines: dict[str, LineFit]
     iterations: int
-    # The twist the data alone (no prior) would still move the refined pose by, linearised at the last
-    # iteration; a symmetric body's spin held. Where a prior held the pose, this is how hard the data pull.
-    data_pull: NDArray[np.float64] = field(default_factory=lambda: np.zeros(6))
+    # The twist the data, with the optimizer's own damping but no caller's prior, would still move the
+    # refined pose by (linearised at the last iteration). Where a prior held the pose: how hard the data pull.
+    data_pull: NDArray[np.float64]
 
 
 class Optimizer:
@@ -81,10 +82,10 @@ class Optimizer:
         self.region = region or RegionModality()
         self.depth = depth
         self.params = params
-        self._spin_hold = np.zeros((6, 6))
+        damping = np.diag([params.rotation_damping] * 3 + [params.translation_damping] * 3)
         for axis in body.symmetry_axes:
-            self._spin_hold[:3, :3] += params.symmetry_damping * np.outer(axis, axis)
-        self.damping = np.diag([params.rotation_damping] * 3 + [params.translation_damping] * 3) + self._spin_hold
+            damping[:3, :3] += params.symmetry_damping * np.outer(axis, axis)
+        self.damping = damping
 
     def refine(self, T_rect_obj: NDArray[np.float64], evidence: dict[str, EvidenceImage],
                steps_px: tuple[float, ...] | None = None, disparity: DisparityImage | None = None,
@@ -102,7 +103,7 @@ class Optimizer:
         schedule = steps_px or p.steps_px
         finest = min(schedule)
         taken = 0
-        last_step = np.zeros(6)
+        last_step = np.zeros(6)  # the step taken from where the last equations were formed
         for i, step in enumerate(schedule):
             if i in p.contour_at or not contours:
                 contours = {side: self.body.contour(T, P, self.size, max_points=p.contour_points) for side, P in self.projections.items()}
@@ -112,6 +113,7 @@ class Optimizer:
                 total = total + eq
             if disparity is not None and self.depth is not None:
                 total = total + self.depth.equations(T, disparity, p.depth_gate_m)
+            last_step = np.zeros(6)  # these equations are at T: nothing taken from it yet
             if total.count < 6:
                 break
             xi = _clamp(np.linalg.solve(total.H + damping, total.g - damping @ moved), p.max_rotation_step, p.max_translation_step)
@@ -124,7 +126,8 @@ class Optimizer:
             taken += 1
             if step == finest and np.linalg.norm(xi[:3]) < p.converged_rotation_rad and np.linalg.norm(xi[3:]) < p.converged_translation_m:
                 break
-        data_pull = np.linalg.solve(total.H + self._spin_hold + 1e-3 * np.eye(6), total.g) - last_step
+        # The equations were formed before the last step: to first order, what they still ask of the refined pose.
+        data_pull = np.linalg.solve(total.H + self.damping, total.g) - last_step
         return Refinement(T, total, contours, lines, taken, data_pull)
 
     def too_near_camera(self, T_rect_obj: NDArray[np.float64]) -> bool:

@@ -5,7 +5,8 @@ testable alone): rectification maps from the rig, the arm and hand mask from kin
 object evidence (segmentation network, or colour histograms for the ablation), the detector when
 there is no pose, the Gauss-Newton optimizer over both cameras, and the quality check that sets
 the state (`searching` until a first lock, `tracking`, `lost` after repeated rejections) and a
-confidence. Bad input never raises out of `process`: it yields a `lost` estimate with a reason and
+confidence. While tracking, the prediction's orientation comes from a world-frame memory of the
+resting object's (`OrientationMemory`), which holds it where the evidence barely constrains it. Bad input never raises out of `process`: it yields a `lost` estimate with a reason and
 leaves the tracker's state as it was.
 
 Frames: internally the pose is T_rect_obj, in the rectified left frame (`R1 @` the left optical
@@ -98,7 +99,8 @@ class Tracker:
         self.stereo = RoiStereo()
         self.optimizer = Optimizer(self.body, {"left": rig.P1, "right": rig.P2}, self.size, depth=depth, params=config.optimizer)
         self.detector = Detector(self.body, self.optimizer, segnet)
-        self.orientation = OrientationMemory(self.body.symmetry_axes, config.orientation_memory) if config.remember_orientation else None
+        self.orientation = (OrientationMemory(self.body.symmetry_axes, config.optimizer.translation_damping, config.orientation_memory)
+                            if config.remember_orientation else None)  # fmt: skip
         self.reset()
 
     def reset(self) -> None:
@@ -248,12 +250,12 @@ class Tracker:
 
     def _remember_orientation(self, refined: Refinement, detected: bool) -> None:
         """Show the orientation memory an accepted estimate (a detection starts it afresh)."""
-        if self.orientation is None or self._T_world_cam is None:
+        if self.orientation is None or self._T_world_cam is None:  # the latter only for mypy: _process set it
             return
         if detected:
             self.orientation.reset()
         R_world_obj = self._R_world_rect(self._T_world_cam) @ refined.T_rect_obj[:3, :3]
-        self.orientation.observe(R_world_obj, refined.equations.H, refined.data_pull, self.config.optimizer.translation_damping)
+        self.orientation.observe(R_world_obj, refined.equations.H, refined.data_pull)
 
     def _evidence(self, rectified, masks, rois: dict[str, Roi], provider: Evidence) -> dict[str, EvidenceImage]:
         """Object probability of each camera's ROI, arm pixels masked."""

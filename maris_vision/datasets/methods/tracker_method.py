@@ -14,7 +14,7 @@ from maris_vision.perception.tracker import Tracker, TrackerConfig
 from maris_vision.rig import StereoRig
 from maris_vision.robot import UVMSModel
 
-# The switches of `maris eval` (--no-arm-mask, --no-preprocess, --no-segnet): TrackerConfig fields.
+# The tracker switches (`maris eval --no-arm-mask` and the like, and the bench's variants): TrackerConfig fields.
 SWITCHES = ("arm_mask", "preprocess", "segnet", "depth", "fuse_histograms", "remember_orientation")
 
 
