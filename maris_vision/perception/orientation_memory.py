@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
 from maris_vision.geometry import rotation_angle
+from maris_vision.perception.quality import spin_free
 
 _UNKNOWN_INFORMATION = 1e2  # per rad^2, about 6 deg: what the memory claims about directions no frame saw (a symmetric body's spin)
 
@@ -59,11 +60,7 @@ class OrientationMemory:
         if not 0.0 <= params.forgetting < 1.0:
             raise ValueError(f"orientation memory forgetting must be in [0, 1), got {params.forgetting}")
         self.params, self.translation_damping = params, translation_damping
-        # Projects a symmetric body's unobservable spin out (object frame; bodies have at most one axis).
-        self._spin_free = np.eye(3)
-        for axis in symmetry_axes:
-            a = np.asarray(axis, float)
-            self._spin_free -= np.outer(a, a) / (a @ a)
+        self._spin_free = spin_free(symmetry_axes)  # a symmetric body's unobservable spin, projected out
         self.reset()
 
     def reset(self) -> None:

@@ -50,6 +50,14 @@ def stability(T_predicted: NDArray[np.float64], T_refined: NDArray[np.float64],
     return float(np.clip(min(scores), 0.0, 1.0))
 
 
+def spin_free(symmetry_axes: list[NDArray[np.float64]]) -> NDArray[np.float64]:
+    """3x3 projector that removes rotation about a body's continuous symmetry axes (unit, object frame)."""
+    projector = np.eye(3)
+    for axis in symmetry_axes:
+        projector -= np.outer(axis, axis)
+    return projector
+
+
 def covariance_cam(
     H: NDArray[np.float64], R_cam_obj: NDArray[np.float64], inflation: float, symmetry_axes: list[NDArray[np.float64]] = ()
 ) -> NDArray[np.float64]:  # fmt: skip
@@ -61,8 +69,7 @@ def covariance_cam(
     to tell about it is an artefact), so it is projected out of H first.
     """
     keep = np.eye(6)
-    for axis in symmetry_axes:
-        keep[:3, :3] -= np.outer(axis, axis)
+    keep[:3, :3] = spin_free(symmetry_axes)
     prior = np.diag([1.0 / UNCONSTRAINED_ROTATION_VAR] * 3 + [1.0 / UNCONSTRAINED_TRANSLATION_VAR] * 3)
     cov_twist = np.linalg.inv(keep @ H @ keep / inflation + prior)  # (omega, v) in the object frame
     J = np.zeros((6, 6))

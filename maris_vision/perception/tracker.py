@@ -6,8 +6,9 @@ object evidence (segmentation network, or colour histograms for the ablation), t
 there is no pose, the Gauss-Newton optimizer over both cameras, and the quality check that sets
 the state (`searching` until a first lock, `tracking`, `lost` after repeated rejections) and a
 confidence. While tracking, the prediction's orientation comes from a world-frame memory of the
-resting object's (`OrientationMemory`), which holds it where the evidence barely constrains it. Bad input never raises out of `process`: it yields a `lost` estimate with a reason and
-leaves the tracker's state as it was.
+resting object's (`OrientationMemory`), which holds it where the evidence barely constrains it.
+Bad input never raises out of `process`: it yields a `lost` estimate with a reason and leaves the
+tracker's state as it was.
 
 Frames: internally the pose is T_rect_obj, in the rectified left frame (`R1 @` the left optical
 frame); the estimate is reported as T_cam_left_obj in the optical frame.
