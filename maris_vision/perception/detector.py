@@ -129,14 +129,23 @@ class Detector:
         coarse = [self.optimizer.refine(T, evidence, self.params.coarse_steps_px) for T in starts if not self.optimizer.too_near_camera(T)]
         if not coarse:
             return None
-        scores = [min(silhouette_iou(r.contours[side].silhouette, evidence[side]) for side in evidence) for r in coarse]
-        depth = self.optimizer.depth
-        disparity = None if stereo is None or depth is None else stereo([r.T_rect_obj for r in coarse], evidence)
-        if disparity is not None:
-            agreement = [depth.agreement(r.T_rect_obj, disparity, self.params.agreement_sigma_px) for r in coarse]
-            scores = [s * min(1.0, a / self.params.agreement_full) for s, a in zip(scores, agreement)]
+        disparity = None if stereo is None or self.optimizer.depth is None else stereo([r.T_rect_obj for r in coarse], evidence)
+        scores = [self._score(r.T_rect_obj, r.contours, evidence, disparity) for r in coarse]
         best = coarse[int(np.argmax(scores))]
         return self.optimizer.refine(best.T_rect_obj, evidence, disparity=disparity)
+
+    def score(self, T_rect_obj: NDArray[np.float64], evidence: dict[str, EvidenceImage], disparity: DisparityImage | None) -> float:
+        """A pose's detection score in this evidence and stereo: the one hypotheses compete by."""
+        contours = {side: self.body.contour(T_rect_obj, P, self.optimizer.size) for side, P in self.optimizer.projections.items()}
+        return self._score(T_rect_obj, contours, evidence, disparity)
+
+    def _score(self, T_rect_obj, contours, evidence: dict[str, EvidenceImage], disparity: DisparityImage | None) -> float:
+        """The silhouettes' IoU (the worse camera's), scaled down where the stereo clearly contradicts the pose."""
+        iou = min(silhouette_iou(contours[side].silhouette, evidence[side]) for side in evidence)
+        if disparity is None or self.optimizer.depth is None:
+            return iou
+        agreement = self.optimizer.depth.agreement(T_rect_obj, disparity, self.params.agreement_sigma_px)
+        return iou * min(1.0, agreement / self.params.agreement_full)
 
     def _orientations(self, ray: NDArray[np.float64], image_direction: NDArray[np.float64]) -> list[NDArray[np.float64]]:
         """Rotations that lay the model's long axis along the blob's image direction, per sign, tilt and roll."""

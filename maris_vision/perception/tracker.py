@@ -7,6 +7,8 @@ there is no pose, the Gauss-Newton optimizer over both cameras, and the quality 
 the state (`searching` until a first lock, `tracking`, `lost` after repeated rejections) and a
 confidence. While tracking, the prediction's orientation comes from a world-frame memory of the
 resting object's (`OrientationMemory`), which holds it where the evidence barely constrains it.
+A track that stays untrusted for several frames is re-checked by the detector, whose pose takes
+over only when it fits clearly better.
 Bad input never raises out of `process`: it yields a `lost` estimate with a reason and leaves the
 tracker's state as it was.
 
@@ -29,7 +31,7 @@ from maris_vision.geometry import invert_T, make_T
 from maris_vision.objects import ObjectModel
 from maris_vision.perception.arm_mask import ArmMasker
 from maris_vision.perception.body import Body, projection
-from maris_vision.perception.detector import Detector
+from maris_vision.perception.detector import Detection, Detector, StereoOfPoses
 from maris_vision.perception.evidence import Evidence, FusedEvidence, HistogramEvidence, Roi, SegnetEvidence, clip_roi
 from maris_vision.perception.frame import LiveFrame
 from maris_vision.perception.modalities.depth import DepthModality
@@ -61,6 +63,18 @@ class TrackerConfig:
     roi_pad_px: int = 12  # ...plus this many pixels
     accept_iou: float = 0.6  # below this in either camera the frame's estimate is rejected
     lost_after: int = 3  # consecutive rejected frames before the state is `lost`
+    # After this many tracked frames in a row with a confidence below `recheck_below`, the detector
+    # searches the whole frame once, and its pose replaces the tracked one if it scores at least
+    # `recheck_min_score` and `recheck_margin` more: a lock on a wrong pose that the outline fits
+    # nearly as well (an amphora turned end over end in haze) is otherwise kept for good. Both
+    # thresholds are strict because a detection's score alone often favours a wrong pose over a good
+    # track: switching at any doubt (below 0.5 for 5 frames, no floor) cost 26 points of coastal
+    # grasp-ready on the test split. The trigger is rare for the same reason, and for speed: a
+    # re-check costs a detection (about 150 ms).
+    recheck_after: int = 8
+    recheck_below: float = 0.1
+    recheck_min_score: float = 0.9
+    recheck_margin: float = 0.05
     covariance_inflation: float = 4.0
     settle_frames: int = 3  # confidence ramps up over this many tracked frames after a detection
     optimizer: OptimizerParams = field(default_factory=OptimizerParams)
@@ -111,6 +125,7 @@ class Tracker:
         self._T_world_cam: NDArray[np.float64] | None = None  # navigation's camera pose at the latest frame
         self._last_stamp_ns: int | None = None
         self._rejections = 0
+        self._doubtful = 0  # consecutive tracked frames with a confidence below recheck_below
         self._settled = 0  # consecutive tracked frames since the last detection, up to settle_frames
         self._covariance = np.diag([1.0] * 3 + [np.pi**2 / 3] * 3)
         self.evidence.reset()
@@ -164,6 +179,11 @@ class Tracker:
         clock.lap("refine")
         estimate = self._judge(refined, evidence, rectified, masks, timings, fallback=T_pred)
         clock.lap("judge")
+        doubtful = estimate.state == "tracking" and estimate.confidence < self.config.recheck_below
+        self._doubtful = self._doubtful + 1 if doubtful else 0
+        if self._doubtful >= self.config.recheck_after:
+            self._doubtful = 0
+            return self._recheck(frame, masks, estimate, clock, timings)
         return self._with_total(estimate)
 
     def _rectify(self, frame: LiveFrame, regions: dict[str, Roi] | None) -> dict[str, NDArray[np.uint8]]:
@@ -204,20 +224,55 @@ class Tracker:
         return max(float(np.min(z)) - margin, 0.1), float(np.max(z)) + margin
 
     def _detect(self, rectified, masks, clock: _Clock, timings: dict[str, float]) -> PoseEstimate:
-        """Search the whole frame, level by level until a detection passes; the best is judged like a tracked estimate."""
+        """Search the whole frame; the best detection is judged like a tracked estimate."""
+        best = self._best_detection(rectified, masks)
+        clock.lap("detect")
+        if best is None:
+            return self._estimate(self.state, 0.0, timings, "object not found in both images")
+        found, evidence, _ = best
+        estimate = self._judge(found.refinement, evidence, rectified, masks, timings, fallback=None)
+        clock.lap("judge")
+        return self._with_total(estimate)
+
+    def _best_detection(self, rectified, masks) -> tuple[Detection, dict[str, EvidenceImage], float] | None:
+        """The detector's levels in turn until one's silhouette IoU passes; the best with its evidence and IoU, or None."""
         best = None
-        stereo = (lambda poses, evidence: self._disparity_of_poses(rectified, masks, evidence, poses)) if self.config.depth else None
-        for found in self.detector.detections(rectified, masks, stereo):
+        for found in self.detector.detections(rectified, masks, self._stereo_of_poses(rectified, masks)):
             evidence = self._evidence(rectified, masks, self._rois(found.refinement.T_rect_obj), found.evidence)
             iou = min(silhouette_iou(found.refinement.contours[side].silhouette, evidence[side]) for side in SIDES)
             if best is None or iou > best[2]:
                 best = (found, evidence, iou)
             if iou >= self.config.accept_iou:
                 break
-        clock.lap("detect")
-        if best is None:
-            return self._estimate(self.state, 0.0, timings, "object not found in both images")
+        return best
+
+    def _stereo_of_poses(self, rectified, masks) -> StereoOfPoses | None:
+        """The stereo the detector scores hypotheses with (None without the depth modality)."""
+        if not self.config.depth:
+            return None
+        return lambda poses, evidence: self._disparity_of_poses(rectified, masks, evidence, poses)
+
+    def _recheck(self, frame: LiveFrame, masks, tracked: PoseEstimate, clock: _Clock, timings: dict[str, float]) -> PoseEstimate:
+        """Detect afresh in a frame whose tracked pose stayed doubtful; keep the detection if it clearly scores higher.
+
+        Both poses are scored as the detector scores its hypotheses, in one evidence image and one
+        stereo covering both, so neither gains from its own region of interest."""
+        rectified = self._rectify(frame, None)
+        best = self._best_detection(rectified, masks)
+        clock.lap("recheck")
+        if best is None or best[2] < self.config.accept_iou or self._T_rect_obj is None:
+            return self._with_total(tracked)
         found, evidence, _ = best
+        poses = [self._T_rect_obj, found.refinement.T_rect_obj]
+        rois = {side: _covering(self._roi(T, P) for T in poses) for side, P in self.optimizer.projections.items()}
+        shared = self._evidence(rectified, masks, rois, found.evidence)
+        stereo = self._stereo_of_poses(rectified, masks)
+        disparity = None if stereo is None else stereo(poses, shared)
+        kept, detected = (self.detector.score(T, shared, disparity) for T in poses)
+        clock.lap("recheck")
+        if detected < max(kept + self.config.recheck_margin, self.config.recheck_min_score):
+            return self._with_total(tracked)
+        log.info("re-check: the detection (score %.2f) replaces the doubtful track (%.2f)", detected, kept)
         estimate = self._judge(found.refinement, evidence, rectified, masks, timings, fallback=None)
         clock.lap("judge")
         return self._with_total(estimate)

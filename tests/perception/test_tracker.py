@@ -123,3 +123,50 @@ def test_rectifying_a_region_matches_the_whole_image_there(tracker, smoke_datase
     for side, (x0, y0, x1, y1) in regions.items():
         np.testing.assert_array_equal(part[side][y0:y1, x0:x1], whole[side][y0:y1, x0:x1])
         assert not part[side][:y0].any() and not part[side][:, :x0].any() and not part[side][y1:].any()
+
+
+def _rotation_error_deg(T_est, T_gt, model):
+    from maris_vision.datasets.metrics import Symmetry, pose_error
+
+    return pose_error(T_est, T_gt, Symmetry.of(model))[0]
+
+
+def _wrong_lock(tracker, samples):
+    """Lock on frames 0-1, then turn the held pose 90 deg about the line of sight: a lock frame 2's fit cannot mend."""
+    from maris_vision.geometry import make_T, rotation_about_axis
+
+    _run(tracker, samples[:2])
+    T = tracker._T_rect_obj
+    centre = T[:3, :3] @ tracker.body.centre + T[:3, 3]
+    turn = make_T(rotation_about_axis(centre / np.linalg.norm(centre), np.pi / 2), np.zeros(3))
+    about_centre = make_T(np.eye(3), centre) @ turn @ make_T(np.eye(3), -centre)
+    tracker._T_rect_obj = about_centre @ T
+    return tracker.process(live_frame(samples[2]))
+
+
+def test_a_doubtful_track_is_rechecked_and_a_clearly_better_detection_replaces_it(smoke_dataset):
+    """A wrong lock stays wrong without the re-check; with it the detector's pose takes over within the frame."""
+    scene = smoke_dataset.scenes()[0]
+    samples = list(smoke_dataset.frames(scene))
+    model = smoke_dataset.model(samples[0].gt["left"][0].obj_id)
+    rig = smoke_dataset.rig()
+    never = Tracker(rig, model, config=TrackerConfig(recheck_after=10**6))
+    at_once = Tracker(rig, model, config=TrackerConfig(recheck_after=1))
+    kept, rechecked = _wrong_lock(never, samples), _wrong_lock(at_once, samples)
+    truth = samples[2].gt["left"][0].T_cam_obj
+    assert "recheck" not in kept.timings_ms and _rotation_error_deg(kept.T_cam_left_obj, truth, model) > 45
+    assert "recheck" in rechecked.timings_ms and _rotation_error_deg(rechecked.T_cam_left_obj, truth, model) < 5
+    assert rechecked.state == "tracking" and rechecked.confidence == 0.0  # a fresh detection is not trusted at once
+
+
+def test_a_recheck_never_trades_a_good_track_for_a_worse_pose(smoke_dataset):
+    """Re-checking every frame (as if each were doubtful) keeps the track within 1.5 cm on both smoke scenes."""
+    first = next(smoke_dataset.frames(smoke_dataset.scenes()[0]))
+    config = TrackerConfig(recheck_after=1, recheck_below=1.01)
+    tracker = Tracker(smoke_dataset.rig(), smoke_dataset.model(first.gt["left"][0].obj_id), config=config)
+    for scene in smoke_dataset.scenes():
+        results = _run(tracker, list(smoke_dataset.frames(scene)))
+        assert all("recheck" in estimate.timings_ms for _, estimate in results[1:])
+        for sample, estimate in results[1:]:
+            error = np.linalg.norm(estimate.T_cam_left_obj[:3, 3] - sample.gt["left"][0].T_cam_obj[:3, 3])
+            assert estimate.state == "tracking" and error < 0.015, f"scene {scene} frame {sample.im_id}: {1000 * error:.1f} mm"
