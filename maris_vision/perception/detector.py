@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from maris_vision.geometry import make_T, rotation_about_axis
-from maris_vision.perception.body import Body
+from maris_vision.perception.body import Body, Contour
 from maris_vision.perception.evidence import CoreEvidence, Evidence, raise_level
 from maris_vision.perception.modalities.region import EvidenceImage
 from maris_vision.perception.optimizer import Optimizer, Refinement
@@ -135,11 +135,12 @@ class Detector:
         return self.optimizer.refine(best.T_rect_obj, evidence, disparity=disparity)
 
     def score(self, T_rect_obj: NDArray[np.float64], evidence: dict[str, EvidenceImage], disparity: DisparityImage | None) -> float:
-        """A pose's detection score in this evidence and stereo: the one hypotheses compete by."""
+        """A pose's detection score in this evidence and stereo: the measure hypotheses compete by, its outline drawn at the pose."""
         contours = {side: self.body.contour(T_rect_obj, P, self.optimizer.size) for side, P in self.optimizer.projections.items()}
         return self._score(T_rect_obj, contours, evidence, disparity)
 
-    def _score(self, T_rect_obj, contours, evidence: dict[str, EvidenceImage], disparity: DisparityImage | None) -> float:
+    def _score(self, T_rect_obj: NDArray[np.float64], contours: dict[str, Contour], evidence: dict[str, EvidenceImage],
+               disparity: DisparityImage | None) -> float:  # fmt: skip
         """The silhouettes' IoU (the worse camera's), scaled down where the stereo clearly contradicts the pose."""
         iou = min(silhouette_iou(contours[side].silhouette, evidence[side]) for side in evidence)
         if disparity is None or self.optimizer.depth is None:

@@ -63,14 +63,14 @@ class TrackerConfig:
     roi_pad_px: int = 12  # ...plus this many pixels
     accept_iou: float = 0.6  # below this in either camera the frame's estimate is rejected
     lost_after: int = 3  # consecutive rejected frames before the state is `lost`
-    # After this many tracked frames in a row with a confidence below `recheck_below`, the detector
-    # searches the whole frame once, and its pose replaces the tracked one if it scores at least
-    # `recheck_min_score` and `recheck_margin` more: a lock on a wrong pose that the outline fits
-    # nearly as well (an amphora turned end over end in haze) is otherwise kept for good. Both
-    # thresholds are strict because a detection's score alone often favours a wrong pose over a good
-    # track: switching at any doubt (below 0.5 for 5 frames, no floor) cost 26 points of coastal
-    # grasp-ready on the test split. The trigger is rare for the same reason, and for speed: a
-    # re-check costs a detection (about 150 ms).
+    # After each run of this many frames in state `tracking` (rejected ones included) with a confidence
+    # below `recheck_below`, the detector searches the whole frame, and its pose replaces the tracked
+    # one if it scores at least `recheck_min_score` and `recheck_margin` more: a lock on a wrong pose
+    # that the outline fits nearly as well (an amphora turned end over end in haze) is otherwise kept
+    # for good. Both thresholds are strict because a detection's score alone often favours a wrong
+    # pose over a good track: switching at any doubt (below 0.5 for 5 frames, no floor) cost 26 points
+    # of coastal grasp-ready on the test split. The trigger is rare for the same reason, and for
+    # speed: a re-check costs a detection and the scoring, 150-230 ms on this machine.
     recheck_after: int = 8
     recheck_below: float = 0.1
     recheck_min_score: float = 0.9
@@ -125,7 +125,7 @@ class Tracker:
         self._T_world_cam: NDArray[np.float64] | None = None  # navigation's camera pose at the latest frame
         self._last_stamp_ns: int | None = None
         self._rejections = 0
-        self._doubtful = 0  # consecutive tracked frames with a confidence below recheck_below
+        self._doubtful = 0  # consecutive frames in state `tracking` with a confidence below recheck_below
         self._settled = 0  # consecutive tracked frames since the last detection, up to settle_frames
         self._covariance = np.diag([1.0] * 3 + [np.pi**2 / 3] * 3)
         self.evidence.reset()
@@ -253,29 +253,46 @@ class Tracker:
         return lambda poses, evidence: self._disparity_of_poses(rectified, masks, evidence, poses)
 
     def _recheck(self, frame: LiveFrame, masks, tracked: PoseEstimate, clock: _Clock, timings: dict[str, float]) -> PoseEstimate:
-        """Detect afresh in a frame whose tracked pose stayed doubtful; keep the detection if it clearly scores higher.
+        """Detect afresh in a frame whose tracked pose stayed doubtful; the detection takes over if it clearly scores higher.
 
-        Both poses are scored as the detector scores its hypotheses, in one evidence image and one
-        stereo covering both, so neither gains from its own region of interest."""
-        rectified = self._rectify(frame, None)
-        best = self._best_detection(rectified, masks)
+        A failure inside the re-check keeps the tracked estimate, which this frame has already committed."""
+        try:
+            rectified = self._rectify(frame, None)
+            best = self._best_detection(rectified, masks)
+            better = best is not None and best[2] >= self.config.accept_iou and self._clearly_better(best[0], rectified, masks)
+        except (cv2.error, np.linalg.LinAlgError, ValueError):
+            log.exception("re-check failed; the tracked estimate stands")
+            better = False
         clock.lap("recheck")
-        if best is None or best[2] < self.config.accept_iou or self._T_rect_obj is None:
+        if not better:
             return self._with_total(tracked)
         found, evidence, _ = best
-        poses = [self._T_rect_obj, found.refinement.T_rect_obj]
-        rois = {side: _covering(self._roi(T, P) for T in poses) for side, P in self.optimizer.projections.items()}
-        shared = self._evidence(rectified, masks, rois, found.evidence)
-        stereo = self._stereo_of_poses(rectified, masks)
-        disparity = None if stereo is None else stereo(poses, shared)
-        kept, detected = (self.detector.score(T, shared, disparity) for T in poses)
-        clock.lap("recheck")
-        if detected < max(kept + self.config.recheck_margin, self.config.recheck_min_score):
-            return self._with_total(tracked)
-        log.info("re-check: the detection (score %.2f) replaces the doubtful track (%.2f)", detected, kept)
+        self.evidence.reset()  # the histograms learned the doubtful pose's silhouette this frame: relearn from the detection's
         estimate = self._judge(found.refinement, evidence, rectified, masks, timings, fallback=None)
         clock.lap("judge")
         return self._with_total(estimate)
+
+    def _clearly_better(self, found: Detection, rectified, masks) -> bool:
+        """Whether the detection outscores the tracked pose by the re-check's margin and floor.
+
+        Both poses are scored as the detector scores its hypotheses, in one evidence image and one
+        stereo covering both, so neither gains from its own region of interest; and both on the
+        network's plain evidence and on the level the detection was found at (its core, in haze),
+        so the detection does not win only by being judged on the evidence it was fitted to."""
+        if self._T_rect_obj is None:  # only for mypy: a `tracking` estimate holds a pose
+            return False
+        poses = [self._T_rect_obj, found.refinement.T_rect_obj]
+        rois = {side: _covering(self._roi(T, P) for T in poses) for side, P in self.optimizer.projections.items()}
+        stereo = self._stereo_of_poses(rectified, masks)
+        for provider in dict.fromkeys((self.detector.evidence, found.evidence)):
+            shared = self._evidence(rectified, masks, rois, provider)
+            disparity = None if stereo is None else stereo(poses, shared)
+            kept, detected = (self.detector.score(T, shared, disparity) for T in poses)
+            if detected < max(kept + self.config.recheck_margin, self.config.recheck_min_score):
+                log.debug("re-check: the track stands (score %.2f against the detection's %.2f)", kept, detected)
+                return False
+        log.info("re-check: the detection (score %.2f) replaces the doubtful track (%.2f)", detected, kept)
+        return True
 
     def _judge(self, refined: Refinement, evidence, rectified, masks, timings, fallback) -> PoseEstimate:
         """Accept or reject the refined pose by its silhouette IoU in both cameras; set state and confidence."""

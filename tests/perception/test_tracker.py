@@ -1,12 +1,15 @@
 """The tracker on real renders (the smoke dataset): lock from nothing, track, and survive bad input."""
 
 import dataclasses
+import logging
 
 import numpy as np
 import pytest
 
 from maris_vision.datasets.bop import BopStereoDataset
 from maris_vision.datasets.evaluate import live_frame
+from maris_vision.datasets.metrics import Symmetry, pose_error
+from maris_vision.geometry import make_T, rotation_about_axis
 from maris_vision.perception.tracker import STATES, Tracker, TrackerConfig
 from maris_vision.robot import UVMSModel
 
@@ -126,15 +129,11 @@ def test_rectifying_a_region_matches_the_whole_image_there(tracker, smoke_datase
 
 
 def _rotation_error_deg(T_est, T_gt, model):
-    from maris_vision.datasets.metrics import Symmetry, pose_error
-
     return pose_error(T_est, T_gt, Symmetry.of(model))[0]
 
 
 def _wrong_lock(tracker, samples):
     """Lock on frames 0-1, then turn the held pose 90 deg about the line of sight: a lock frame 2's fit cannot mend."""
-    from maris_vision.geometry import make_T, rotation_about_axis
-
     _run(tracker, samples[:2])
     T = tracker._T_rect_obj
     centre = T[:3, :3] @ tracker.body.centre + T[:3, 3]
@@ -159,14 +158,16 @@ def test_a_doubtful_track_is_rechecked_and_a_clearly_better_detection_replaces_i
     assert rechecked.state == "tracking" and rechecked.confidence == 0.0  # a fresh detection is not trusted at once
 
 
-def test_a_recheck_never_trades_a_good_track_for_a_worse_pose(smoke_dataset):
-    """Re-checking every frame (as if each were doubtful) keeps the track within 1.5 cm on both smoke scenes."""
+def test_a_recheck_never_trades_a_good_track_for_a_worse_pose(smoke_dataset, caplog):
+    """Re-checking every frame (as if each were doubtful) keeps the track within 1.5 cm and 5 deg on both smoke scenes."""
     first = next(smoke_dataset.frames(smoke_dataset.scenes()[0]))
-    config = TrackerConfig(recheck_after=1, recheck_below=1.01)
-    tracker = Tracker(smoke_dataset.rig(), smoke_dataset.model(first.gt["left"][0].obj_id), config=config)
-    for scene in smoke_dataset.scenes():
-        results = _run(tracker, list(smoke_dataset.frames(scene)))
-        assert all("recheck" in estimate.timings_ms for _, estimate in results[1:])
-        for sample, estimate in results[1:]:
-            error = np.linalg.norm(estimate.T_cam_left_obj[:3, 3] - sample.gt["left"][0].T_cam_obj[:3, 3])
-            assert estimate.state == "tracking" and error < 0.015, f"scene {scene} frame {sample.im_id}: {1000 * error:.1f} mm"
+    model = smoke_dataset.model(first.gt["left"][0].obj_id)
+    tracker = Tracker(smoke_dataset.rig(), model, config=TrackerConfig(recheck_after=1, recheck_below=1.01))
+    with caplog.at_level(logging.DEBUG, logger="maris_vision.perception.tracker"):
+        results = [result for scene in smoke_dataset.scenes() for result in _run(tracker, list(smoke_dataset.frames(scene)))[1:]]
+    assert sum("re-check: the track stands" in message for message in caplog.messages) >= len(results) // 2  # the scores were compared
+    for sample, estimate in results:
+        truth = sample.gt["left"][0].T_cam_obj
+        error = np.linalg.norm(estimate.T_cam_left_obj[:3, 3] - truth[:3, 3])
+        assert "recheck" in estimate.timings_ms and estimate.state == "tracking"
+        assert error < 0.015 and _rotation_error_deg(estimate.T_cam_left_obj, truth, model) < 5, f"frame {sample.im_id}: {1000 * error:.1f} mm"
