@@ -88,7 +88,9 @@ class OrientationMemory:
         (6x6, object-frame twist) and the twist `data_pull` the data would still take from it."""
         p = self.params
         if not (np.all(np.isfinite(R_world_obj)) and np.all(np.isfinite(H)) and np.linalg.norm(data_pull[:3]) <= np.deg2rad(p.max_pull_deg)):
-            self._drop()  # the start was wrong, or the object moved (or the data are broken)
+            # The start was wrong, or the object moved (or the data are broken): forget it all. It restarts
+            # only after fresh steady frames, since the frames the memory held only looked steady.
+            self.reset()
             return
         turned = np.inf if self._last is None else rotation_angle(R_world_obj @ self._last.T)
         self._last = R_world_obj
@@ -107,11 +109,6 @@ class OrientationMemory:
         spin_free_world = self.R_world_obj @ self._spin_free @ self.R_world_obj.T  # the solve must not turn the spin either
         self.R_world_obj = Rotation.from_rotvec(spin_free_world @ step).as_matrix() @ self.R_world_obj
         self.information = total
-
-    def _drop(self) -> None:
-        """Forget the orientation; it restarts only after fresh steady frames (held ones looked steady)."""
-        self.R_world_obj, self.information = None, np.zeros((3, 3))
-        self._last, self._steady = None, 0
 
     def _rotation_information(self, H: NDArray[np.float64]) -> NDArray[np.float64]:
         """The rotation block of H with the position marginalised out (damped as the optimizer damps it), spin removed."""
