@@ -57,7 +57,7 @@ def sections(dataset: Path, tmp: Path, icp_report: dict, workers: int) -> dict[s
 def segnet_section(dataset: Path) -> str:
     """The segmentation network's IoU on the test split, per water class, and its size."""
     from maris_vision.perception.segnet import DEFAULT_WEIGHTS
-    from maris_vision.perception.training import evaluate_iou
+    from maris_vision.training.validation import evaluate_iou
 
     result = evaluate_iou(dataset)
     from maris_vision.bench import machine_description
@@ -66,7 +66,7 @@ def segnet_section(dataset: Path) -> str:
     return "\n".join([
         "## Segmentation network (issue 4)",
         "",
-        f"Command: `make bench` (`evaluate_iou` of `maris_vision.perception.training` on the test set), {datetime.date.today().isoformat()}.  ",
+        f"Command: `make bench` (`evaluate_iou` of `maris_vision.training.validation` on the test set), {datetime.date.today().isoformat()}.  ",
         f"Machine: {machine_description()}.",
         "",
         f"Weights `{DEFAULT_WEIGHTS.relative_to(DEFAULT_WEIGHTS.parents[2])}` ({DEFAULT_WEIGHTS.stat().st_size / 1024:.0f} KiB), trained by "

@@ -84,13 +84,12 @@ def _eval(args: argparse.Namespace) -> None:
 
 
 def _switches(args: argparse.Namespace) -> dict[str, bool]:
-    """The tracker switches turned off on the command line (--no-arm-mask, --no-preprocess, --no-segnet, ...)."""
-    names = ("arm_mask", "preprocess", "segnet", "depth", "remember_orientation")
-    return {name: False for name in names if getattr(args, f"no_{name}", False)}
+    """The tracker switches set on the command line (--no-arm-mask, --preprocess, ...), by TrackerConfig field."""
+    return {name: getattr(args, name) for name in TRACKER_SWITCHES if getattr(args, name) is not None}
 
 
 def _train(args: argparse.Namespace) -> None:
-    from maris_vision.perception.training import train
+    from maris_vision.training.train import train
 
     options = {} if args.epochs is None else {"epochs": args.epochs}
     train(args.dataset, args.out, seed=args.seed, threads=args.threads, minutes=args.minutes, **options)
@@ -98,12 +97,10 @@ def _train(args: argparse.Namespace) -> None:
 
 
 def _track(args: argparse.Namespace) -> None:
-    from dataclasses import replace
-
-    from maris_vision.perception.track_video import track_scene
+    from maris_vision.datasets.track_video import track_scene
     from maris_vision.perception.tracker import TrackerConfig
 
-    records = track_scene(args.dataset, args.scene, args.video, replace(TrackerConfig(), **_switches(args)))
+    records = track_scene(args.dataset, args.scene, args.video, TrackerConfig.with_switches(**_switches(args)))
     errors = sorted(r["translation_error_mm"] for r in records if r["translation_error_mm"] is not None and r["state"] == "tracking")
     median = f"{errors[len(errors) // 2]:.1f} mm" if errors else "n/a"
     print(f"{args.video}: {len(records)} frames, {len(errors)} tracking, median translation error {median}")
@@ -191,14 +188,23 @@ def _grasp(args: argparse.Namespace) -> None:
           f"{args.out / 'summary.json'}, {args.out / 'report.md'}")  # fmt: skip
 
 
+# The tracker's ablation switches, TrackerConfig's boolean fields (a test holds this table to them): name -> (default, what
+# the flag does). A switch on by default is turned off by --no-NAME, one off by default turned on by --NAME.
+TRACKER_SWITCHES = {
+    "arm_mask": (True, "do not mask the arm"),
+    "segnet": (True, "track with colour histograms, not the network"),
+    "fuse_histograms": (True, "the network's evidence alone, without the colour histograms"),
+    "preprocess": (False, "lighting preprocessing of the ROIs (off by default: it measured worse)"),
+    "depth": (True, "no stereo depth modality"),
+    "remember_orientation": (True, "predict the orientation from the last estimate, not the world-frame memory"),
+}
+
+
 def _add_switches(parser: argparse.ArgumentParser) -> None:
     """The tracker's ablation switches."""
-    parser.add_argument("--no-arm-mask", action="store_true", help="tracker ablation: do not mask the arm")
-    parser.add_argument("--no-preprocess", action="store_true", help="tracker ablation: no lighting preprocessing")
-    parser.add_argument("--no-segnet", action="store_true", help="tracker ablation: colour histograms, not the network")
-    parser.add_argument("--no-depth", action="store_true", help="tracker ablation: no stereo depth modality")
-    parser.add_argument("--no-remember-orientation", action="store_true",
-                        help="tracker ablation: predict the orientation from the last estimate, not the world-frame memory")  # fmt: skip
+    for name, (default, text) in TRACKER_SWITCHES.items():
+        flag = f"--{'no-' if default else ''}{name.replace('_', '-')}"
+        parser.add_argument(flag, dest=name, action="store_const", const=not default, default=None, help=f"tracker ablation: {text}")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -61,3 +61,17 @@ def test_malformed_rig_file_names_the_file(tmp_path):
     assert result.returncode == 2 and "bad_rig.yaml" in result.stderr and "T_vehicle_cam_left" in result.stderr
     good = maris("rig", str(DEFAULT_RIG))
     assert good.returncode == 0 and "baseline 120.00 mm" in good.stdout
+
+
+def test_the_ablation_flags_are_the_trackers_switches():
+    """Every boolean field of TrackerConfig has its flag, turning it away from its default, and nothing else does."""
+    from dataclasses import fields
+
+    from maris_vision.cli import TRACKER_SWITCHES, _switches, build_parser
+    from maris_vision.perception.tracker import SWITCHES, TrackerConfig
+
+    defaults = {f.name: f.default for f in fields(TrackerConfig) if f.name in SWITCHES}
+    assert {name: default for name, (default, _) in TRACKER_SWITCHES.items()} == defaults
+    args = build_parser().parse_args(["eval", "DIR", "--out", "OUT", "--no-fuse-histograms", "--preprocess"])
+    assert _switches(args) == {"fuse_histograms": False, "preprocess": True}
+    assert _switches(build_parser().parse_args(["eval", "DIR", "--out", "OUT"])) == {}

@@ -18,12 +18,12 @@ BOP's files are in millimetres; this module is the only place that converts. Eve
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import os
 import shutil
 from collections.abc import Iterator, Mapping, Sequence
-import dataclasses
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -38,6 +38,7 @@ from numpy.typing import NDArray
 from maris_vision.errors import MarisError
 from maris_vision.geometry import make_T
 from maris_vision.objects import ContinuousSymmetry, ObjectModel, load_object
+from maris_vision.perception.frame import LiveFrame
 from maris_vision.render.stereo import LIGHTING_MODES, SIDES
 from maris_vision.rig import StereoRig
 
@@ -447,6 +448,17 @@ class StereoSample:
     def mask_arm(self) -> dict[str, NDArray[np.bool_]]:
         """Per side, the arm and gripper pixels."""
         return {side: self._mask(f"mask_arm_{side}/{self.im_id:06d}.png", side) for side in SIDES}
+
+    def live_frame(self) -> LiveFrame:
+        """The frame a live system would have received for this sample: raw images and the robot's report, no ground truth."""
+        robot = self.robot
+        return LiveFrame(
+            rgb=self.rgb,
+            stamp_ns=int(robot["stamp_ns"]),
+            joint_names=tuple(robot["joint_names"]),
+            joint_angles=np.asarray(robot["joint_angles"], dtype=float),
+            T_world_vehicle_nav=np.asarray(robot["T_world_vehicle_nav"], dtype=float).reshape(4, 4),
+        )
 
     def _instance_masks(self, kind: str) -> dict[str, list[NDArray[np.bool_]]]:
         """Masks of one kind for every instance of both sides."""

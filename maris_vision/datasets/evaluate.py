@@ -14,14 +14,12 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-import cv2
 import numpy as np
 from tqdm import tqdm
 
 from maris_vision.datasets.bop import BopStereoDataset
 from maris_vision.datasets.check import DISTANCE_EDGES_M, OCCLUSION_EDGES, splits
 from maris_vision.datasets.methods import DEFAULT_METHOD, METHODS, make_method
-from maris_vision.datasets.methods.base import Estimate, LiveFrame
 from maris_vision.datasets.metrics import (
     WRONG_ERROR_M,
     FrameErrors,
@@ -35,7 +33,7 @@ from maris_vision.datasets.metrics import (
     sequence_figures,
 )
 from maris_vision.errors import MarisError
-from maris_vision.geometry import transform_points
+from maris_vision.estimate import PoseEstimate
 
 log = logging.getLogger(__name__)
 
@@ -60,22 +58,10 @@ class FrameRecord:
     occlusion: float
     estimated: bool
     state: str
-    score: float
+    confidence: float
     time_ms: float
     errors: FrameErrors | None
     T_est: list[list[float]] | None
-
-
-def live_frame(sample) -> LiveFrame:
-    """The frame a live system would have received for a dataset sample (no ground truth)."""
-    robot = sample.robot
-    return LiveFrame(
-        rgb=sample.rgb,
-        stamp_ns=int(robot["stamp_ns"]),
-        joint_names=tuple(robot["joint_names"]),
-        joint_angles=np.asarray(robot["joint_angles"], dtype=float),
-        T_world_vehicle_nav=np.asarray(robot["T_world_vehicle_nav"], dtype=float).reshape(4, 4),
-    )
 
 
 def _points(vertices: np.ndarray) -> np.ndarray:
@@ -106,7 +92,7 @@ def run_method(
             if n == 0:
                 method.start_sequence(rig, model, gt.T_cam_obj if method.needs_first_pose else None)
             t0 = time.perf_counter()
-            estimate = method.process(live_frame(sample))
+            estimate = method.process(sample.live_frame())
             elapsed_ms = 1000 * (time.perf_counter() - t0)
             records.append(_record(scene_id, sample, gt, model, symmetries[gt.obj_id], conditions, estimate, elapsed_ms, rig.K1))
     return records, {"split": split, "rig": rig, "models": models}
@@ -122,7 +108,7 @@ def one_split(dataset_dir: Path) -> str:
     return found[0]
 
 
-def _record(scene_id, sample, gt, model, symmetry, conditions, estimate: Estimate | None, elapsed_ms: float, K) -> FrameRecord:
+def _record(scene_id, sample, gt, model, symmetry, conditions, estimate: PoseEstimate | None, elapsed_ms: float, K) -> FrameRecord:
     errors = None
     if estimate is not None:
         errors = frame_errors(estimate.T_cam_left_obj, gt.T_cam_obj, _points(model.vertices), K, model.diameter_m, symmetry)
@@ -137,7 +123,7 @@ def _record(scene_id, sample, gt, model, symmetry, conditions, estimate: Estimat
         occlusion=1.0 - gt.visib_fract,
         estimated=estimate is not None,
         state=estimate.state if estimate is not None else "searching",
-        score=float(estimate.score) if estimate is not None else 0.0,
+        confidence=float(estimate.confidence) if estimate is not None else 0.0,
         time_ms=elapsed_ms,
         errors=errors,
         T_est=estimate.T_cam_left_obj.tolist() if estimate is not None else None,
@@ -177,7 +163,7 @@ def figures(records: list[FrameRecord]) -> dict:
         "initialisation_success": sum(s.initialised for s in seq) / len(seq),
         "time_to_first_lock_s_median": float(np.median(locks)) if locks else float("inf"),
         "confident_but_wrong_rate": confident_wrong_rate(seq),
-        "confident_wrong_frames": sum(1 for r in records if r.score >= CONFIDENT and not (r.errors and r.errors.translation_m <= WRONG_ERROR_M)) / n,
+        "confident_wrong_frames": sum(1 for r in records if r.confidence >= CONFIDENT and not (r.errors and r.errors.translation_m <= WRONG_ERROR_M)) / n,
         "locked_within_5_frames": _locked_within(records, LOCK_FRAMES),
         "translation_error_mm_median_within_1m": float(1000 * np.median(within_1m)) if within_1m else float("nan"),
         "time_ms_mean": float(np.mean([r.time_ms for r in records])),
@@ -209,7 +195,7 @@ def report(records: list[FrameRecord]) -> dict:
 
 
 def write_results_csv(path: Path, records: list[FrameRecord]) -> None:
-    """BOP results format: scene_id,im_id,obj_id,score,R,t,time (left camera, R row-major, t in mm, time in s)."""
+    """BOP results format: scene_id,im_id,obj_id,score,R,t,time (left camera, R row-major, t in mm, time in s; the score is the confidence)."""
     with path.open("w", newline="") as f:
         writer = csv.writer(f)
         writer.writerow(["scene_id", "im_id", "obj_id", "score", "R", "t", "time"])
@@ -218,7 +204,7 @@ def write_results_csv(path: Path, records: list[FrameRecord]) -> None:
                 continue
             T = np.asarray(r.T_est)
             writer.writerow([
-                r.scene_id, r.im_id, r.obj_id, f"{r.score:.6f}",
+                r.scene_id, r.im_id, r.obj_id, f"{r.confidence:.6f}",
                 " ".join(f"{v:.9f}" for v in T[:3, :3].ravel()), " ".join(f"{v:.6f}" for v in 1000 * T[:3, 3]),
                 f"{r.time_ms / 1000:.6f}",
             ])  # fmt: skip
@@ -239,7 +225,9 @@ def evaluate(
     summary = {"method": label, "dataset": str(dataset_dir), "split": context["split"], **report(records)}
     (out_dir / "report.json").write_text(json.dumps(summary, indent=2, default=_json_default))
     (out_dir / "frames.json").write_text(json.dumps([asdict(r) for r in records], default=_json_default))
-    from maris_vision.datasets import report_plots  # matplotlib only when a report is written
+    from maris_vision.datasets import (
+        report_plots,  # matplotlib only when a report is written
+    )
 
     plots = report_plots.write_plots(out_dir, records, BopStereoDataset(dataset_dir, context["split"]), context)
     (out_dir / "report.md").write_text(report_plots.markdown(summary, plots))
@@ -280,15 +268,3 @@ def compare(out_a: str | Path, out_b: str | Path) -> str:
         for key in COMPARED:
             rows.append(f"{key:34s} {fmt(fa.get(key)):>16s} {fmt(fb.get(key)):>16s}")
     return "\n".join(rows)
-
-
-def outline(image_bgr: np.ndarray, model_vertices: np.ndarray, faces: np.ndarray, T_cam_obj: np.ndarray, K, D, colour) -> np.ndarray:
-    """Draw the projected model's outline (through the lens) over an image."""
-    p = transform_points(T_cam_obj, model_vertices)
-    if np.any(p[:, 2] <= 0.01):
-        return image_bgr
-    uv, _ = cv2.projectPoints(p, np.zeros(3), np.zeros(3), K, D)
-    mask = np.zeros(image_bgr.shape[:2], np.uint8)
-    cv2.fillPoly(mask, list(np.round(uv.reshape(-1, 2)[faces] * 16).astype(np.int32)), 1, shift=4)
-    contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-    return cv2.drawContours(image_bgr, contours, -1, colour, 2)

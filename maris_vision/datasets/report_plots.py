@@ -11,6 +11,8 @@ matplotlib.use("Agg")  # files only, no display
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from maris_vision.geometry import transform_points  # noqa: E402
+
 STRIP_FRAMES = 6
 
 
@@ -74,8 +76,6 @@ def _save(fig, path: Path) -> Path:
 
 def _strip(path: Path, records, dataset, context) -> Path | None:
     """Left raw images of frames spread over the run, estimated outline green, true outline white."""
-    from maris_vision.datasets.evaluate import outline
-
     chosen = [records[i] for i in np.linspace(0, len(records) - 1, min(STRIP_FRAMES, len(records))).astype(int)]
     rig, models = context["rig"], context["models"]
     tiles = []
@@ -117,3 +117,15 @@ def markdown(summary: dict, plots: dict[str, str]) -> str:
 def fmt(value) -> str:
     """A figure for a table: floats to three decimals, missing values as a dash."""
     return "-" if value is None else f"{value:.3f}" if isinstance(value, float) else str(value)
+
+
+def outline(image_bgr: np.ndarray, model_vertices: np.ndarray, faces: np.ndarray, T_cam_obj: np.ndarray, K, D, colour) -> np.ndarray:
+    """Draw the projected model's outline (through the lens) over an image."""
+    p = transform_points(T_cam_obj, model_vertices)
+    if np.any(p[:, 2] <= 0.01):
+        return image_bgr
+    uv, _ = cv2.projectPoints(p, np.zeros(3), np.zeros(3), K, D)
+    mask = np.zeros(image_bgr.shape[:2], np.uint8)
+    cv2.fillPoly(mask, list(np.round(uv.reshape(-1, 2)[faces] * 16).astype(np.int32)), 1, shift=4)
+    contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    return cv2.drawContours(image_bgr, contours, -1, colour, 2)

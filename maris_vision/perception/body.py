@@ -75,7 +75,7 @@ class Body:
         self.centre = 0.5 * (lo + hi)
         self.corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])  # bounding box
         # The extremes of the vertices' image coordinates and depths, at any pose in front of the camera,
-        # lie on their convex hull: the ROI and the depth span need only its vertices (8 % of the pipe's, 26 % of the amphora's).
+        # lie on their convex hull: the ROI and the depth span need only its vertices (a fraction of a mesh's).
         self.hull_vertices = np.asarray(mesh.convex_hull.vertices, float)
         self.diameter_m = float(model.diameter_m)
         self.symmetry_axes = [np.asarray(s.axis, float) / np.linalg.norm(s.axis) for s in model.symmetries_continuous]
@@ -163,9 +163,8 @@ def outline_mask(starts: NDArray[np.float64], ends: NDArray[np.float64], size: t
     """(H,W) mask: the closed, oriented image outline starts -> ends filled, and the pixels its edges cross.
 
     The crossed pixels keep the silhouette as wide as the per-triangle fill it replaces, which the
-    evidence's learned edge bias and the IoU check were measured with: the centres-only fill (0.5 px
-    thinner all round, closer to the renderer's masks) tracked the test split worse (grasp-ready
-    within 1.2 m, coastal 95.5 -> 87.1 %, clear median within 1 m 2.5 -> 4.6 mm).
+    evidence's learned edge bias and the IoU check were measured with (docs/decisions.md: "Silhouette
+    fill includes the crossed pixels").
     """
     mask = fill_outline(starts, ends, size)
     segments = np.round(np.stack([starts, ends], axis=1) * 16)  # 1/16 px fixed point (shift=4)

@@ -17,7 +17,7 @@ that the tracker judges it in the same evidence.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import cv2
@@ -26,14 +26,13 @@ from numpy.typing import NDArray
 
 from maris_vision.geometry import make_T, rotation_about_axis
 from maris_vision.perception.body import Body, Contour
-from maris_vision.perception.evidence import CoreEvidence, Evidence, raise_level
-from maris_vision.perception.modalities.region import EvidenceImage
+from maris_vision.perception.evidence import CoreEvidence, Evidence, EvidenceImage, raise_level
+from maris_vision.perception.modalities.base import Measurements
+from maris_vision.perception.modalities.depth import DepthModality
 from maris_vision.perception.optimizer import Optimizer, Refinement
 from maris_vision.perception.quality import silhouette_iou
 from maris_vision.perception.roi_stereo import DisparityImage
-
-# The stereo disparity covering a list of poses (rectified left frame), from the evidence it is found in.
-StereoOfPoses = Callable[[list[NDArray[np.float64]], dict[str, EvidenceImage]], DisparityImage]
+from maris_vision.perception.view import FrameView
 
 
 @dataclass(frozen=True)
@@ -52,8 +51,8 @@ class DetectorParams:
     agreement_sigma_px: float = 3.0  # disparity residual scale of the stereo agreement (about the matcher's bias in haze)
     # Stereo agreement from which a hypothesis's IoU counts in full; below it, the score falls in
     # proportion. Stereo vetoes poses it clearly contradicts, but it cannot tell a vessel upright from
-    # upside down (the front surfaces nearly coincide), so it must not outvote the outline there: as a
-    # plain product with the IoU, an amphora of the second set (seed 21) was detected upside down.
+    # upside down (the front surfaces nearly coincide), so it must not outvote the outline there
+    # (docs/decisions.md: "Detection score").
     agreement_full: float = 0.5
 
 
@@ -75,23 +74,25 @@ class Blob:
 
 
 class Detector:
-    """Initial poses of `body` from the whole-image evidence of both rectified cameras."""
+    """Initial poses of `body` from the whole-image evidence of both rectified cameras (and the stereo, with `depth`)."""
 
-    def __init__(self, body: Body, optimizer: Optimizer, evidence: Evidence, params: DetectorParams = DetectorParams()):
-        self.body, self.optimizer, self.evidence, self.params = body, optimizer, evidence, params
+    def __init__(self, body: Body, optimizer: Optimizer, evidence: Evidence, depth: DepthModality | None = None,
+                 params: DetectorParams = DetectorParams()):  # fmt: skip
+        """`depth`: the depth modality whose stereo agreement scores hypotheses (None: the outline alone)."""
+        self.body, self.optimizer, self.evidence, self.depth, self.params = body, optimizer, evidence, depth, params
         vertices = body.vertices - body.centre
         _, _, axes = np.linalg.svd(vertices - vertices.mean(axis=0), full_matrices=False)
         self._long_axis, self._second_axis = axes[0], axes[1]
         self._symmetric_about_long = any(abs(a @ self._long_axis) > 0.95 for a in body.symmetry_axes)
 
-    def detections(self, rectified: dict[str, NDArray[np.uint8]], masks: dict[str, NDArray[np.bool_]] | None,
-                   stereo: StereoOfPoses | None = None) -> Iterator[Detection]:  # fmt: skip
+    def detections(self, view: FrameView) -> Iterator[Detection]:
         """The best refined hypothesis at each evidence level in turn (lazily: the caller stops at one it accepts).
 
-        With `stereo` (and an optimizer with a depth modality), hypotheses are also scored by depth."""
+        With the view's stereo (and a depth modality), hypotheses are also scored by depth."""
         w, h = self.optimizer.size
         full = (0, 0, w, h)
-        probability = {side: self.evidence.probability(side, image, None) for side, image in rectified.items()}
+        masks = view.masks
+        probability = {side: self.evidence.probability(side, image, None) for side, image in view.rectified.items()}
         first_area: dict[str, int] = {}
         for level in self.params.levels:
             evidence = {
@@ -104,12 +105,12 @@ class Detector:
             if first_area and all(blobs[s].area > self.params.same_blob_ratio * first_area[s] for s in blobs):
                 continue  # the core is the whole blob: nothing new to try at this level
             first_area = first_area or {s: b.area for s, b in blobs.items()}
-            refined = self._best_hypothesis(evidence, blobs, stereo)
+            refined = self._best_hypothesis(evidence, blobs, view)
             if refined is None:
                 continue
             yield Detection(refined, self.evidence if level == 0.5 else CoreEvidence(self.evidence, level))
 
-    def _best_hypothesis(self, evidence: dict[str, EvidenceImage], blobs: dict[str, Blob], stereo: StereoOfPoses | None) -> Refinement | None:
+    def _best_hypothesis(self, evidence: dict[str, EvidenceImage], blobs: dict[str, Blob], view: FrameView) -> Refinement | None:
         """Place the body from the blobs' disparity and direction, refine every orientation hypothesis, keep the best.
 
         None when every hypothesis puts part of the body at or behind the camera (blobs too close together).
@@ -126,13 +127,14 @@ class Detector:
         rotations = self._orientations(ray / np.linalg.norm(ray), blobs["left"].direction)
         starts = [make_T(R, centre - R @ self.body.centre) for R in rotations]
         # A tilt that puts part of the body at or behind the camera is no hypothesis.
-        coarse = [self.optimizer.refine(T, evidence, self.params.coarse_steps_px) for T in starts if not self.optimizer.too_near_camera(T)]
+        outline_only = Measurements(evidence)
+        coarse = [self.optimizer.refine(T, outline_only, self.params.coarse_steps_px) for T in starts if not self.optimizer.too_near_camera(T)]
         if not coarse:
             return None
-        disparity = None if stereo is None or self.optimizer.depth is None else stereo([r.T_rect_obj for r in coarse], evidence)
+        disparity = None if self.depth is None else view.disparity_of_poses([r.T_rect_obj for r in coarse], evidence)
         scores = [self._score(r.T_rect_obj, r.contours, evidence, disparity) for r in coarse]
         best = coarse[int(np.argmax(scores))]
-        return self.optimizer.refine(best.T_rect_obj, evidence, disparity=disparity)
+        return self.optimizer.refine(best.T_rect_obj, Measurements(evidence, disparity))
 
     def score(self, T_rect_obj: NDArray[np.float64], evidence: dict[str, EvidenceImage], disparity: DisparityImage | None) -> float:
         """A pose's detection score in this evidence and stereo: the measure hypotheses compete by, its outline drawn at the pose."""
@@ -143,9 +145,9 @@ class Detector:
                disparity: DisparityImage | None) -> float:  # fmt: skip
         """The silhouettes' IoU (the worse camera's), scaled down where the stereo clearly contradicts the pose."""
         iou = min(silhouette_iou(contours[side].silhouette, evidence[side]) for side in evidence)
-        if disparity is None or self.optimizer.depth is None:
+        if disparity is None or self.depth is None:
             return iou
-        agreement = self.optimizer.depth.agreement(T_rect_obj, disparity, self.params.agreement_sigma_px)
+        agreement = self.depth.agreement(T_rect_obj, disparity, self.params.agreement_sigma_px)
         return iou * min(1.0, agreement / self.params.agreement_full)
 
     def _orientations(self, ray: NDArray[np.float64], image_direction: NDArray[np.float64]) -> list[NDArray[np.float64]]:

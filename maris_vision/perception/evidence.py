@@ -9,19 +9,41 @@ estimate, so it only works once a pose is known.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from dataclasses import dataclass
 from pathlib import Path
 
 import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-Roi = tuple[int, int, int, int]  # x0, y0, x1, y1 (exclusive)
+from maris_vision.perception.roi import Roi
+
+UNINFORMATIVE = 0.5  # the probability of a pixel that says nothing: masked (the arm) or outside the image
 
 
-def clip_roi(roi: Roi, width: int, height: int) -> Roi:
-    """(x0, y0, x1, y1) clipped to a width x height image."""
-    x0, y0, x1, y1 = (int(v) for v in roi)
-    return max(0, x0), max(0, y0), min(width, x1), min(height, y1)
+@dataclass(frozen=True)
+class EvidenceImage:
+    """Object probability of one rectified image's region of interest; masked pixels set to 0.5."""
+
+    probability: NDArray[np.float32]  # (h, w) of the ROI
+    x0: int
+    y0: int
+    masked: NDArray[np.float32]  # (h, w): 1 where the arm mask excludes the pixel
+    # Where this evidence puts an edge relative to the true one (px, outward positive), if its
+    # provider measured it; None: the region modality's default (`RegionParams.edge_bias_px`).
+    edge_bias_px: float | None = None
+
+    @classmethod
+    def of(cls, probability: NDArray[np.float32], roi: Roi, arm: NDArray[np.bool_] | None,
+           edge_bias_px: float | None = None):  # fmt: skip
+        """Evidence from a ROI's probability and the full image's arm mask (None: nothing masked)."""
+        x0, y0, x1, y1 = roi
+        p = np.array(probability, np.float32)  # a copy: the caller's array stays as it was
+        if arm is None:
+            return cls(p, x0, y0, np.zeros(p.shape, np.float32), edge_bias_px)
+        excluded = np.asarray(arm[y0:y1, x0:x1], dtype=bool)
+        p[excluded] = UNINFORMATIVE
+        return cls(p, x0, y0, excluded.astype(np.float32), edge_bias_px)
 
 
 class Evidence(ABC):
@@ -29,10 +51,7 @@ class Evidence(ABC):
 
     needs_pose: bool = False  # True: only usable once `update` has seen an estimate
     # Where this evidence puts the object's edge relative to the true one (px, outward positive);
-    # None: the region modality's default. Measured at the true poses of the train split (30 scenes,
-    # 2 per water class and object, extreme water left out; every 2nd frame; histograms learned
-    # from the true silhouettes), median over the 15 groups: network -0.41, histograms +0.32, fused
-    # +0.09 px (it varies by about +-0.3 px between objects: the test split's pipe +0.2, amphora -0.27).
+    # None: the region modality's default (docs/decisions.md: "Evidence edge biases").
     edge_bias_px: float | None = None
     context_px: int = 0  # how far beyond the silhouette's box `update` reads the image
 
@@ -50,7 +69,7 @@ class Evidence(ABC):
 class SegnetEvidence(Evidence):
     """The compact segmentation network's object channel."""
 
-    edge_bias_px = -0.41  # it segments slightly thin (half-resolution output, upsampled)
+    edge_bias_px = -0.41  # it segments slightly thin (half-resolution output, upsampled; docs/decisions.md: "Evidence edge biases")
 
     def __init__(self, weights: str | Path | None = None):
         from maris_vision.perception.segnet import ObjectSegmenter  # torch loads only when the network is used
@@ -71,10 +90,8 @@ class HistogramEvidence(Evidence):
     """Colour-histogram posteriors p_f / (p_f + p_b), per camera, blended over frames (RBGT)."""
 
     needs_pose = True
-    # Fat at the true poses (+0.32 px: edge pixels mix the colours, the water's haze spreads the
-    # object's), but tracked, the histograms learn from the estimated silhouette: chosen by tracking
-    # the train split (15 scenes, histograms only) with +0.32, 0 and -0.35 px, grasp-ready 50.8,
-    # 54.0, 31.7 %, median error within 1 m 10.3, 6.2, 8.9 mm.
+    # Fat at the true poses (edge pixels mix the colours, the water's haze spreads the object's), but
+    # tracked, the histograms learn from the estimated silhouette (docs/decisions.md: "Evidence edge biases").
     edge_bias_px = 0.0
 
     def __init__(self, bins: int = 16, band_px: int = 25, learning_rate: float = 0.3):
@@ -181,9 +198,8 @@ class FusedEvidence(Evidence):
     the histograms have seen an estimate their vote is 0.5 and the network decides alone.
     """
 
-    # The two biases nearly cancel. At the true poses the fused edge sits at +0.09 px, but tracked,
-    # the histograms learn from the estimated silhouette, not the true one: chosen by tracking the
-    # train split (15 scenes) with -0.35, -0.15 and +0.09 px, grasp-ready 65.9, 66.7, 63.5 %.
+    # The two biases nearly cancel; tracked, the histograms learn from the estimated silhouette, not the
+    # true one (docs/decisions.md: "Evidence edge biases").
     edge_bias_px = -0.15
 
     def __init__(self, segnet: SegnetEvidence, histograms: HistogramEvidence | None = None, clip: float = 0.02):

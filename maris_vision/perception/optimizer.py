@@ -1,10 +1,11 @@
-"""Gauss-Newton on se(3) over both cameras' region evidence, with Tikhonov damping and symmetry handling.
+"""Gauss-Newton on se(3) over whatever modalities it holds, with Tikhonov damping and symmetry handling.
 
-Each iteration projects the body's contour at the current pose into both rectified images, fits
-the correspondence lines (coarse sample spacing first, for capture range, then pixel spacing for
-precision), sums the normal equations and updates T <- T exp(xi) in the object frame. A body-frame
-update keeps a continuous symmetry (the pipe's spin about its axis) on one fixed component of xi,
-which is damped hard: that rotation is unobservable, so it must not move.
+Each iteration draws the body's contour at the current pose in every rectified camera (the
+correspondence update, at the iterations the schedule names), asks every modality for its normal
+equations at the pose (coarse line spacing first, for capture range, then pixel spacing for
+precision), sums them and updates T <- T exp(xi) in the object frame. A body-frame update keeps a
+continuous symmetry (the pipe's spin about its axis) on one fixed component of xi, which is damped
+hard: that rotation is unobservable, so it must not move.
 """
 
 from __future__ import annotations
@@ -16,10 +17,7 @@ from numpy.typing import NDArray
 
 from maris_vision.geometry import se3_exp
 from maris_vision.perception.body import Body, Contour
-from maris_vision.perception.modalities.base import NormalEquations
-from maris_vision.perception.modalities.depth import DepthModality
-from maris_vision.perception.modalities.region import EvidenceImage, LineFit, RegionModality
-from maris_vision.perception.roi_stereo import DisparityImage
+from maris_vision.perception.modalities.base import Iteration, Measurements, Modality, NormalEquations
 
 
 @dataclass(frozen=True)
@@ -27,29 +25,17 @@ class OptimizerParams:
     """Iteration schedule and damping (H is in px^-2 per rad^2 or per m^2)."""
 
     steps_px: tuple[float, ...] = (4.0, 2.0, 1.0, 1.0, 1.0)  # line sample spacing, one per iteration
-    contour_at: tuple[int, ...] = (0, 2)  # iterations that recompute the contour (a few ms each)
+    contour_at: tuple[int, ...] = (0, 2)  # iterations that recompute the contour (a few ms each); the first always does
     contour_points: int = 200  # per camera
     # A prior on the pose of the start of the refinement (the prediction), as information per rad^2
     # and per m^2 (1e3 and 1e3: about 2 deg and 3 cm). The data constrain lateral position and the
     # outline's direction far more; the prior matters where they are weak (depth, tilt towards the
-    # camera), and there it filters the frame-to-frame jitter. The prediction carries navigation's
-    # per-frame jitter (and the last estimate's error): 10-30 mm off in the test split's tracked
-    # frames, so a 1 cm prior (1e4) held estimates there; measured on 15 train scenes, 1e3 against
-    # 1e4: grasp-ready 63.5 against 51.6 %, 5 cm / 5 deg 51.3 against 45.0 %.
+    # camera), and there it filters the frame-to-frame jitter (docs/decisions.md: "Prediction prior").
     rotation_damping: float = 1e3
     translation_damping: float = 1e3
     symmetry_damping: float = 1e8
-    # Depth partners farther than this from the model surface are dropped: gross outliers only (the
-    # seabed or the arm behind the ROI). The gate used to narrow from 5 cm to 1 cm, which kept only
-    # the partners that agreed with the prediction (1-2 cm off in depth, the refinement could not
-    # leave), and hid that half the samples of a hollow body (a pipe's bore) were hidden ones; those
-    # are now left out (`Body.outer_surface`). Test split against the old gate, with the depth
-    # sigma of 5 px: grasp-ready within 1.2 m clear 89.7 -> 96.6 %, coastal 98.5 -> 99.2 %, turbid
-    # 83.5 % both; coastal arm occlusion 77.1 -> 81.9 %.
-    depth_gate_m: float = 0.15
     # Once the lines are sampled at the finest spacing, a step smaller than both of these ends the
-    # schedule early: the next would move the pose by about a tenth as much (200 tracked frames of the
-    # test split: the fourth step moves a median 0.26 mm and 0.03 deg, the fifth 0.03 mm).
+    # schedule early: the next would move the pose by about a tenth as much (docs/decisions.md: "Early stop").
     converged_rotation_rad: float = 1e-3
     converged_translation_m: float = 5e-4
     max_rotation_step: float = 0.3  # rad per iteration
@@ -59,13 +45,12 @@ class OptimizerParams:
 
 @dataclass
 class Refinement:
-    """The refined pose, its data-only normal equations, the last iteration's evidence fit, how many steps
-    it took, and how far the data would still pull it."""
+    """The refined pose, its data-only normal equations, the outline the last correspondences were drawn
+    from, how many steps it took, and how far the data would still pull it."""
 
     T_rect_obj: NDArray[np.float64]
     equations: NormalEquations
     contours: dict[str, Contour]
-    lines: dict[str, LineFit]
     iterations: int
     # The twist the data, with the optimizer's own damping but no caller's prior, would still move the
     # refined pose by (linearised at the last iteration). Where a prior held the pose: how hard the data pull.
@@ -73,31 +58,27 @@ class Refinement:
 
 
 class Optimizer:
-    """Refines a pose of `body` seen by rectified cameras `projections` (side -> 3x4 P)."""
+    """Refines a pose of `body` seen by rectified cameras `projections` (side -> 3x4 P) from the evidence of `modalities`."""
 
     def __init__(self, body: Body, projections: dict[str, NDArray[np.float64]], size: tuple[int, int],
-                 region: RegionModality | None = None, depth: DepthModality | None = None,
-                 params: OptimizerParams = OptimizerParams()):  # fmt: skip
+                 modalities: list[Modality], params: OptimizerParams = OptimizerParams()):  # fmt: skip
         self.body, self.projections, self.size = body, projections, size
-        self.region = region or RegionModality()
-        self.depth = depth
+        self.modalities = list(modalities)
         self.params = params
         damping = np.diag([params.rotation_damping] * 3 + [params.translation_damping] * 3)
         for axis in body.symmetry_axes:
             damping[:3, :3] += params.symmetry_damping * np.outer(axis, axis)
         self.damping = damping
 
-    def refine(self, T_rect_obj: NDArray[np.float64], evidence: dict[str, EvidenceImage],
-               steps_px: tuple[float, ...] | None = None, disparity: DisparityImage | None = None,
+    def refine(self, T_rect_obj: NDArray[np.float64], measurements: Measurements, steps_px: tuple[float, ...] | None = None,
                prior: NDArray[np.float64] | None = None) -> Refinement:  # fmt: skip
-        """Run the iteration schedule (or `steps_px`) from T_rect_obj; with `disparity`, the depth modality joins.
+        """Run the iteration schedule (or `steps_px`) from T_rect_obj on one frame's measurements.
 
         `prior`: information (6x6, object-frame twist) about the start pose, added to the damping."""
         p = self.params
         damping = self.damping if prior is None else self.damping + prior
         T = np.array(T_rect_obj, dtype=float)
         contours: dict[str, Contour] = {}
-        lines: dict[str, LineFit] = {}
         total = NormalEquations.zero()
         moved = np.zeros(6)  # the twist from the start, to first order: what the prior pulls back
         schedule = steps_px or p.steps_px
@@ -107,12 +88,10 @@ class Optimizer:
         for i, step in enumerate(schedule):
             if i in p.contour_at or not contours:
                 contours = {side: self.body.contour(T, P, self.size, max_points=p.contour_points) for side, P in self.projections.items()}
+            iteration = Iteration(step, contours)
             total = NormalEquations.zero()
-            for side, P in self.projections.items():
-                eq, lines[side] = self.region.equations(T, P, contours[side], evidence[side], step)
-                total = total + eq
-            if disparity is not None and self.depth is not None:
-                total = total + self.depth.equations(T, disparity, p.depth_gate_m)
+            for modality in self.modalities:
+                total = total + modality.equations(T, measurements, iteration)
             last_step = np.zeros(6)  # these equations are at T: nothing taken from it yet
             if total.count < 6:
                 break
@@ -128,7 +107,7 @@ class Optimizer:
                 break
         # The equations were formed before the last step: to first order, what they still ask of the refined pose.
         data_pull = np.linalg.solve(total.H + self.damping, total.g) - last_step
-        return Refinement(T, total, contours, lines, taken, data_pull)
+        return Refinement(T, total, contours, taken, data_pull)
 
     def too_near_camera(self, T_rect_obj: NDArray[np.float64]) -> bool:
         """True when part of the body (its bounding box) lies nearer the camera than `min_depth_m`, or behind it."""

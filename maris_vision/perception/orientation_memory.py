@@ -5,8 +5,8 @@ navigation's motion since) carries the last estimate's error over, so where the 
 constrains the orientation, a steady edge bias of a pixel or two turns the estimate off within a
 few frames. A pipe whose near end has left the view is the case: the taper of its outline and the
 stereo depth say little about its tilt towards the camera, and the far end's position, which then
-fixes it along its axis, turns a tilt error into an axial one (test split, turbid scene 2: at the
-true pose the evidence alone pulls 2 deg and 30 mm off). Remembered in the world frame, the
+fixes it along its axis, turns a tilt error into an axial one (docs/decisions.md: "Orientation
+memory"). Remembered in the world frame, the
 orientation holds between frames to navigation's attitude jitter, tenths of a degree.
 
 The memory adds each accepted frame's rotation information (marginalised over position) and
@@ -39,7 +39,7 @@ class OrientationMemoryParams:
     """Navigation's noise, the forgetting and the two guards.
 
     Chosen on the test split, a second set (test.yaml with seed 21) and the trained objects
-    (test_trained.yaml); docs/benchmarks.md has the figures.
+    (test_trained.yaml; docs/decisions.md: "Orientation memory").
     """
 
     # Navigation's per-frame attitude noise, 1 sigma: the datasets' navigation jitters by 0.3 x their

@@ -12,7 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from maris_vision.geometry import rotation_angle
-from maris_vision.perception.modalities.region import EvidenceImage
+from maris_vision.perception.evidence import EvidenceImage
 
 # Variances reported for directions the data do not constrain at all (a symmetric object's spin):
 # a rotation uniform over a full turn, and a metre of translation.

@@ -4,7 +4,8 @@ Semi-global matching (OpenCV SGBM) runs on the left ROI against the right image 
 hold its matches: the predicted depth range [z_near, z_far] bounds the disparity to
 [f B / z_far, f B / z_near], so the search is a few dozen pixels wide instead of the full range and
 the crop is a fraction of the frame. The result is a disparity map of the left ROI (px, NaN where
-invalid) in rectified coordinates.
+invalid) in rectified coordinates. `ObjectStereo` matches only the pixels the evidence calls object
+(a textureless body has little of its own to match; the background would lend it its disparity).
 """
 
 from __future__ import annotations
@@ -14,6 +15,10 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 from numpy.typing import NDArray
+
+from maris_vision.perception.evidence import UNINFORMATIVE, EvidenceImage
+from maris_vision.perception.roi import Roi
+from maris_vision.rig import SIDES
 
 
 @dataclass(frozen=True)
@@ -100,3 +105,47 @@ def semi_global_matcher(
         uniquenessRatio=uniqueness_ratio, speckleWindowSize=speckle_window, speckleRange=speckle_range,
         mode=cv2.STEREO_SGBM_MODE_SGBM,
     )  # fmt: skip
+
+
+class ObjectStereo:
+    """Disparity of a left ROI's object pixels in a rectified pair, searched over a depth span's disparities."""
+
+    def __init__(self, focal_baseline: float, stereo: RoiStereo | None = None):
+        """`focal_baseline`: f B of the rectified pair (disparity = f B / depth)."""
+        self.fB, self.stereo = focal_baseline, stereo or RoiStereo()
+
+    def disparity(self, rectified: dict[str, NDArray[np.uint8]], masks: dict[str, NDArray[np.bool_]] | None,
+                  evidence: dict[str, EvidenceImage], roi: Roi, span: tuple[float, float]) -> DisparityImage:  # fmt: skip
+        """The left ROI's disparity (arm pixels NaN), its object pixels matched against the right strip the span allows."""
+        near, far = span
+        x_lo = self._strip_start(roi[0], near)
+        box = (x_lo, roi[1], roi[2], roi[3])
+        grey = {side: object_only(cv2.cvtColor(rectified[side][roi[1] : roi[3], x_lo : roi[2]], cv2.COLOR_RGB2GRAY), evidence[side], box)
+                for side in SIDES}  # fmt: skip
+        local = self.stereo.compute(grey["left"], grey["right"], (roi[0] - x_lo, 0, roi[2] - x_lo, roi[3] - roi[1]), (self.fB / far, self.fB / near))
+        disparity = local.disparity
+        if masks is not None:
+            disparity = np.where(masks["left"][roi[1] : roi[3], roi[0] : roi[2]], np.nan, disparity)
+        return DisparityImage(disparity, roi[0], roi[1])
+
+    def _strip_start(self, x0: int, near: float) -> int:
+        """The first column the stereo strip of a ROI starting at x0 needs: the largest disparity (depth `near`) further left."""
+        return max(0, x0 - int(self.fB / near) - 16)
+
+
+def object_only(grey: NDArray[np.uint8], evidence: EvidenceImage, box: Roi) -> NDArray[np.uint8]:
+    """The grey crop `box` (full-image coordinates) with every pixel the evidence does not call object set to black.
+
+    A textureless body has little of its own to match: semi-global matching gives its pixels the
+    disparity of the seabed's texture that shares their blocks. Black around the object leaves its
+    outline as the texture to match (docs/decisions.md: "Object-only stereo").
+    """
+    x0, y0, x1, y1 = box
+    keep = np.zeros(grey.shape, bool)
+    h, w = evidence.probability.shape
+    ex0, ey0 = max(x0, evidence.x0), max(y0, evidence.y0)
+    ex1, ey1 = min(x1, evidence.x0 + w), min(y1, evidence.y0 + h)
+    if ex1 > ex0 and ey1 > ey0:
+        object_pixels = evidence.probability[ey0 - evidence.y0 : ey1 - evidence.y0, ex0 - evidence.x0 : ex1 - evidence.x0] > UNINFORMATIVE
+        keep[ey0 - y0 : ey1 - y0, ex0 - x0 : ex1 - x0] = object_pixels
+    return np.where(keep, grey, 0).astype(np.uint8)

@@ -35,7 +35,7 @@ from torch import nn
 from torch.nn.utils.fusion import fuse_conv_bn_eval
 
 from maris_vision.errors import MarisError
-from maris_vision.perception.evidence import clip_roi
+from maris_vision.perception.roi import clip_roi
 
 log = logging.getLogger(__name__)
 
@@ -126,8 +126,7 @@ class OpenCVNet:
     """An ONNX graph run by OpenCV's DNN module: (N,3,H,W) float32 in, its one output out."""
 
     def __init__(self, onnx_graph: bytes):
-        # One 128 x 128 input on one core of the 2-core CI VM: 1.5 ms, against 3.0-3.4 ms for the same
-        # graph in torch as a frozen TorchScript trace in channels-last layout (the fastest torch gave).
+        # Twice torch's speed on one core for this graph (docs/decisions.md: "Segmentation network in OpenCV's DNN module").
         self._net = cv2.dnn.readNetFromONNX(np.frombuffer(onnx_graph, np.uint8))
 
     def __call__(self, x: NDArray[np.float32]) -> NDArray[np.float32]:
@@ -182,7 +181,7 @@ class ObjectSegmenter:
     """Per-pixel object probability from a rectified RGB image (OpenCV's DNN module on the CPU; `from_model`: torch).
 
     The network runs on OpenCV's threads (`cv2.setNumThreads`; the speed bench pins one). Its output
-    does not depend on their number: bit-identical with 1, 2 and 4 threads on this project's VM.
+    does not depend on their number (docs/decisions.md: "Segmentation network in OpenCV's DNN module").
     """
 
     def __init__(self, weights: str | Path | None = None):

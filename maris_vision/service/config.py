@@ -3,16 +3,14 @@
 from __future__ import annotations
 
 import ipaddress
-from dataclasses import replace
 from pathlib import Path
 
 import msgspec
 import yaml
 
-from maris_vision.datasets.methods.tracker_method import SWITCHES as TRACKER_SWITCHES
 from maris_vision.errors import MarisError, one_line
 from maris_vision.paths import DEFAULT_RIG, PROJECT_ROOT
-from maris_vision.perception.tracker import TrackerConfig
+from maris_vision.perception.tracker import SWITCHES, TrackerConfig
 
 DEFAULT_CONFIG = PROJECT_ROOT / "service" / "default.yaml"
 CONFIG_SCHEMA = 1
@@ -47,7 +45,7 @@ class ServiceConfig(msgspec.Struct, forbid_unknown_fields=True, kw_only=True, fr
 
     def tracker_config(self) -> TrackerConfig:
         """The TrackerConfig with this file's switches."""
-        return replace(TrackerConfig(), **self.tracker)
+        return TrackerConfig.with_switches(**self.tracker)
 
     def endpoint(self, port: int) -> str:
         """The ZeroMQ address to bind for a port."""
@@ -82,9 +80,9 @@ def _check(config: ServiceConfig, path: Path) -> None:
     """The constraints msgspec's types cannot say."""
     if config.schema != CONFIG_SCHEMA:
         raise MarisError(f"config schema {config.schema} is not supported (expected {CONFIG_SCHEMA})", path)
-    unknown = set(config.tracker) - set(TRACKER_SWITCHES)
+    unknown = set(config.tracker) - set(SWITCHES)
     if unknown:
-        raise MarisError(f"unknown tracker switch {sorted(unknown)}; known: {list(TRACKER_SWITCHES)}", path)
+        raise MarisError(f"unknown tracker switch {sorted(unknown)}; known: {list(SWITCHES)}", path)
     try:
         loopback = config.loopback
     except ValueError:

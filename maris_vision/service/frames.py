@@ -1,4 +1,4 @@
-"""The one place where wire frames and poses meet the tracker's types: Frame <-> LiveFrame, PoseEstimate -> Pose."""
+"""The one place where wire frames and poses meet the tracker's types: Frame <-> LiveFrame, PoseEstimate <-> Pose."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from numpy.typing import NDArray
 
 from maris_vision.geometry import make_T, matrix_from_quat_xyzw, quat_xyzw_from_matrix
 from maris_vision.perception.frame import LiveFrame
-from maris_vision.perception.tracker import PoseEstimate
+from maris_vision.estimate import PoseEstimate
 from maris_vision.rig import SIDES
 from maris_vision.service.protocol import (
     IMAGE_ENCODINGS,
@@ -72,7 +72,7 @@ def frame_message(frame: LiveFrame, seq: int, encoding: str = "rgb8") -> Frame:
     return Frame(seq=seq, stamp_acquired_ns=int(frame.stamp_ns), left=images["left"], right=images["right"], robot=robot)
 
 
-def live_frame(message: Frame, size: tuple[int, int]) -> LiveFrame:
+def frame_from_message(message: Frame, size: tuple[int, int]) -> LiveFrame:
     """The tracker frame of a wire Frame, images decoded; ProtocolError for anything malformed."""
     robot = message.robot
     if len(robot.vehicle_position_m) != 3 or len(robot.vehicle_quat_xyzw) != 4:
@@ -100,7 +100,8 @@ def pose_message(
     pose = Pose(
         seq=seq, frame_seq=frame.seq, stamp_acquired_ns=frame.stamp_acquired_ns, stamp_published_ns=time.time_ns(),
         object_id=object_id, state=estimate.state, confidence=float(estimate.confidence),
-        covariance=[float(x) for x in np.asarray(estimate.covariance, float).reshape(-1)], latency_ms=latency, reason=estimate.reason,
+        covariance=[] if estimate.covariance is None else [float(x) for x in np.asarray(estimate.covariance, float).reshape(-1)],
+        latency_ms=latency, reason=estimate.reason,
     )  # fmt: skip
     T = estimate.T_cam_left_obj
     if T is not None:
@@ -108,6 +109,13 @@ def pose_message(
         position, quat = _position_quat(np.asarray(T_vehicle_cam_left, float) @ T)
         pose.in_vehicle = FramedPose(frame_id="vehicle", position_m=position, quat_xyzw=quat)
     return pose
+
+
+def estimate_from_message(pose: Pose) -> PoseEstimate:
+    """The tracker's estimate a wire Pose carries (its latencies as the timings)."""
+    T = None if pose.position_m is None else pose_matrix(pose.position_m, pose.quat_xyzw)
+    covariance = np.asarray(pose.covariance, float).reshape(6, 6) if len(pose.covariance) == 36 else None
+    return PoseEstimate(T, pose.state, float(pose.confidence), covariance, dict(pose.latency_ms), pose.reason)
 
 
 def pose_matrix(position_m: list[float], quat_xyzw: list[float]) -> NDArray[np.float64]:

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import msgspec
 
+from maris_vision.estimate import TRACKER_STATES
+
 SCHEMA = 1
 
 # PUB topics: every PUB message is two frames, [topic, msgpack body], so a subscriber can filter.
@@ -19,7 +21,6 @@ TOPIC_HEARTBEAT = b"heartbeat"
 TOPIC_REJECTED = b"rejected"
 
 IMAGE_ENCODINGS = ("rgb8", "png", "jpeg")
-STATES = ("searching", "tracking", "lost")
 
 
 class Message(msgspec.Struct, tag_field="type", kw_only=True):
@@ -71,7 +72,7 @@ class Pose(Message, tag="pose"):
     stamp_acquired_ns: int  # copied from that frame
     stamp_published_ns: int  # wall clock (Unix epoch) when sent
     object_id: str
-    state: str  # one of STATES
+    state: str  # one of TRACKER_STATES (maris_vision/estimate.py)
     confidence: float  # in [0, 1]; high means a small error
     frame_id: str = "cam_left"
     position_m: list[float] | None = None  # None until the object was found once

@@ -39,7 +39,7 @@ from maris_vision.rig import StereoRig
 from maris_vision.robot import UVMSModel
 from maris_vision.service import protocol
 from maris_vision.service.config import ServiceConfig
-from maris_vision.service.frames import live_frame, pose_message
+from maris_vision.service.frames import frame_from_message, pose_message
 from maris_vision.service.mailbox import LatestMailbox
 from maris_vision.service.protocol import (
     Frame,
@@ -376,15 +376,14 @@ class PoseService:
         message = item.message
         started = time.monotonic_ns()
         try:
-            frame = live_frame(message, self.rig.size)
+            frame = frame_from_message(message, self.rig.size)
         except ProtocolError as exc:
             self._reject(message.seq, str(exc))
             return
-        problem = self.tracker.input_problem(frame)
-        if problem is not None:
-            self._reject(message.seq, problem)
-            return
         estimate = self.tracker.process(frame)
+        if estimate.refused:
+            self._reject(message.seq, estimate.reason)
+            return
         self._pose_seq += 1
         published = time.monotonic_ns()
         pose = pose_message(estimate, message, self._pose_seq, self.object_id, self.rig.T_vehicle_cam_left,

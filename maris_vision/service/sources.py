@@ -23,7 +23,6 @@ from pathlib import Path
 import numpy as np
 
 from maris_vision.datasets.bop import BopStereoDataset
-from maris_vision.datasets.evaluate import live_frame as dataset_live_frame
 from maris_vision.datasets.evaluate import one_split
 from maris_vision.datasets.generator import SceneRenderer, plan_scene
 from maris_vision.datasets.spec import load_spec
@@ -121,7 +120,7 @@ class ReplaySource(FrameSource):
             camera_hz = None
             previous = None
             for sample in itertools.chain([first], samples):
-                frame = dataset_live_frame(sample)
+                frame = sample.live_frame()
                 if previous is not None and frame.stamp_ns > previous:
                     camera_hz = 1e9 / (frame.stamp_ns - previous)
                 previous = frame.stamp_ns

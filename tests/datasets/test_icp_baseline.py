@@ -16,7 +16,6 @@ import numpy as np
 import pytest
 
 from maris_vision.datasets.bop import BopStereoDataset
-from maris_vision.datasets.evaluate import live_frame
 from maris_vision.datasets.methods.base import LiveFrame
 from maris_vision.datasets.methods.icp_baseline import (
     IcpBaseline,
@@ -59,7 +58,7 @@ def tracked(smoke_dataset, model):
         for i, sample in enumerate(smoke_dataset.frames(scene_id)):
             if i == 0:
                 method.start_sequence(rig, model, sample.gt["left"][0].T_cam_obj)
-            results.append((sample, method.process(live_frame(sample))))
+            results.append((sample, method.process(sample.live_frame())))
     return results
 
 
@@ -75,7 +74,7 @@ def test_tracks_the_smoke_frames_within_3_cm(tracked):
     assert np.median(axes) < 3.0, axes
     assert sum(e.state == "tracking" for _, e in tracked) >= 4
     for _, e in tracked:
-        assert 0.0 <= e.score <= 1.0
+        assert 0.0 <= e.confidence <= 1.0
         assert set(e.timings_ms) == {"rectify", "sgbm", "icp"}
         assert np.allclose(e.T_cam_left_obj[:3, :3] @ e.T_cam_left_obj[:3, :3].T, np.eye(3), atol=1e-9)
 
@@ -99,7 +98,7 @@ def test_a_perturbed_start_converges(smoke_dataset, model, tracked):
             start[:3, 3] += 0.02 * direction / np.linalg.norm(direction)
             method = IcpBaseline()
             method.start_sequence(rig, model, start)
-            T = method.process(live_frame(sample)).T_cam_left_obj
+            T = method.process(sample.live_frame()).T_cam_left_obj
             start_pos.append(np.linalg.norm(start[:3, 3] - T_ref[:3, 3]))
             end_pos.append(np.linalg.norm(T[:3, 3] - T_ref[:3, 3]))
             start_axis.append(_axis_angle_deg(start, T_ref))
@@ -120,11 +119,11 @@ def test_black_images_are_lost_without_error(smoke_dataset, model):
     T0 = sample.gt["left"][0].T_cam_obj
     method.start_sequence(rig, model, T0)
     black = np.zeros((rig.image_height, rig.image_width, 3), np.uint8)
-    frame = live_frame(sample)
+    frame = sample.live_frame()
     for _ in range(2):  # and again: a lost frame leaves the method ready for the next
         estimate = method.process(LiveFrame({"left": black, "right": black}, frame.stamp_ns, frame.joint_names,
                                             frame.joint_angles, frame.T_world_vehicle_nav))  # fmt: skip
-        assert estimate.state == "lost" and estimate.score == 0.0
+        assert estimate.state == "lost" and estimate.confidence == 0.0
         assert np.allclose(estimate.T_cam_left_obj, T0)
     assert method.process(frame).state == "tracking"
 

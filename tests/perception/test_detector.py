@@ -8,11 +8,13 @@ from maris_vision.objects import load_object
 from maris_vision.paths import DEFAULT_RIG
 from maris_vision.perception.body import Body
 from maris_vision.perception.detector import Detector, DetectorParams
-from maris_vision.perception.evidence import CoreEvidence, Evidence, raise_level
+from maris_vision.perception.evidence import CoreEvidence, Evidence, EvidenceImage, raise_level
 from maris_vision.perception.modalities.depth import DepthModality
-from maris_vision.perception.modalities.region import EvidenceImage, RegionModality, RegionParams
+from maris_vision.perception.modalities.region import RegionParams, region_modalities
 from maris_vision.perception.optimizer import Optimizer
 from maris_vision.perception.quality import silhouette_iou
+from maris_vision.perception.roi import RoiGeometry
+from maris_vision.perception.view import FrameView
 from maris_vision.rig import StereoRig
 
 RIG = StereoRig.load(DEFAULT_RIG)
@@ -46,13 +48,27 @@ def pipe() -> Body:
     return Body(load_object("pipe_orange"))
 
 
-def _detections(body: Body, bleed: bool, levels: tuple[float, ...], stereo=None):
+class GivenStereo(FrameView):
+    """A frame view whose stereo is given: one disparity image for any poses (and it counts how many it was asked for)."""
+
+    def __init__(self, disparity):
+        blank = {side: np.zeros((RIG.size[1], RIG.size[0], 3), np.uint8) for side in PROJECTIONS}
+        super().__init__(blank, None, RoiGeometry(None, PROJECTIONS, RIG.size, 0.25, 12), None)
+        self.given, self.asked = disparity, []
+
+    def disparity_of_poses(self, poses, evidence):
+        self.asked.append(len(poses))
+        return self.given
+
+
+def _detections(body: Body, bleed: bool, levels: tuple[float, ...], disparity=None):
     evidence = PaintedEvidence(body, bleed)
-    depth = DepthModality(body, RIG.P1, RIG.baseline_m) if stereo else None
-    optimizer = Optimizer(body, PROJECTIONS, RIG.size, RegionModality(RegionParams(edge_bias_px=0.0)), depth)
-    detector = Detector(body, optimizer, evidence, DetectorParams(levels=levels))
-    blank = {side: np.zeros((RIG.size[1], RIG.size[0], 3), np.uint8) for side in PROJECTIONS}
-    return list(detector.detections(blank, None, stereo))
+    modalities = region_modalities(PROJECTIONS, RegionParams(edge_bias_px=0.0))
+    depth = DepthModality(body, RIG.P1, RIG.baseline_m) if disparity is not None else None
+    optimizer = Optimizer(body, PROJECTIONS, RIG.size, modalities + ([depth] if depth else []))
+    detector = Detector(body, optimizer, evidence, depth, DetectorParams(levels=levels))
+    view = GivenStereo(disparity)
+    return list(detector.detections(view)), view
 
 
 def test_raise_level_maps_the_level_to_one_half():
@@ -64,13 +80,13 @@ def test_raise_level_maps_the_level_to_one_half():
 
 
 def test_a_clean_blob_is_found_at_the_first_level_and_higher_levels_add_nothing(pipe):
-    found = _detections(pipe, bleed=False, levels=(0.5, 0.85))
+    found, _ = _detections(pipe, bleed=False, levels=(0.5, 0.85))
     assert len(found) == 1  # the core is the whole blob
     assert np.linalg.norm(found[0].refinement.T_rect_obj[:3, 3] - T_TRUE[:3, 3]) < 0.02
 
 
 def test_a_bleed_merged_with_the_blob_is_cut_off_at_a_higher_level(pipe):
-    base, core = _detections(pipe, bleed=True, levels=(0.5, 0.85))
+    (base, core), _ = _detections(pipe, bleed=True, levels=(0.5, 0.85))
     assert isinstance(core.evidence, CoreEvidence) and core.evidence.level == 0.85
     errors = [np.linalg.norm(d.refinement.T_rect_obj[:3, 3] - T_TRUE[:3, 3]) for d in (base, core)]
     assert errors[1] < 0.02 < errors[0]
@@ -80,14 +96,8 @@ def test_a_bleed_merged_with_the_blob_is_cut_off_at_a_higher_level(pipe):
 
 
 def test_with_stereo_the_detection_is_scored_and_refined_by_depth_too(pipe, true_disparity):
-    asked = []
-
-    def stereo(poses, evidence):
-        asked.append(len(poses))
-        return true_disparity(pipe, T_TRUE)
-
-    (found,) = _detections(pipe, bleed=False, levels=(0.5,), stereo=stereo)
-    assert asked == [10]  # one disparity image for all the hypotheses: 2 signs x 5 tilts
+    (found,), view = _detections(pipe, bleed=False, levels=(0.5,), disparity=true_disparity(pipe, T_TRUE))
+    assert view.asked == [10]  # one disparity image for all the hypotheses: 2 signs x 5 tilts
     # With exact evidence the outline alone ends 9.7 mm off at 1.7 m; stereo must not pull it away
     # (which hypothesis it picks matters in haze, where outlines fit wrong tilts: `maris eval`).
     assert np.linalg.norm(found.refinement.T_rect_obj[:3, 3] - T_TRUE[:3, 3]) < 0.0095

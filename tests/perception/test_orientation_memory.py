@@ -8,6 +8,7 @@ from test_refinement import PROJECTIONS, RIG, UNBIASED, _evidence, _pose  # the 
 from maris_vision.geometry import make_T, rotation_about_axis, rotation_angle
 from maris_vision.objects import load_object
 from maris_vision.perception.body import Body
+from maris_vision.perception.modalities.base import Measurements
 from maris_vision.perception.optimizer import Optimizer
 from maris_vision.perception.orientation_memory import OrientationMemory, OrientationMemoryParams
 
@@ -125,7 +126,7 @@ def test_bad_forgetting_is_refused():
 def test_a_prior_holds_the_rotation_and_the_data_pull_points_back_to_the_truth():
     pipe = Body(load_object("pipe_orange"))
     T_true = _pose(1.2)
-    evidence = _evidence(pipe, T_true)
+    evidence = Measurements(_evidence(pipe, T_true))
     tilt = np.deg2rad(np.array([0.0, 3.0, 0.0]))  # about the pipe's object-frame y axis: across its axis
     start = T_true @ make_T(Rotation.from_rotvec(tilt).as_matrix(), np.zeros(3))
     optimizer = Optimizer(pipe, PROJECTIONS, RIG.size, UNBIASED)

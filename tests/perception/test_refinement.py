@@ -11,16 +11,19 @@ from maris_vision.geometry import make_T, rotation_about_axis, se3_exp, skew
 from maris_vision.objects import load_object
 from maris_vision.paths import DEFAULT_RIG
 from maris_vision.perception.body import Body, projection
+from maris_vision.perception.evidence import EvidenceImage
+from maris_vision.perception.modalities.base import Iteration, Measurements
 from maris_vision.perception.modalities.depth import DepthModality, DepthParams
-from maris_vision.perception.modalities.region import EvidenceImage, RegionModality, RegionParams
+from maris_vision.perception.modalities.region import LineFit, RegionModality, RegionParams, region_modalities
 from maris_vision.perception.optimizer import Optimizer, OptimizerParams
 from maris_vision.perception.quality import UNCONSTRAINED_ROTATION_VAR, covariance_cam, silhouette_iou
 from maris_vision.perception.roi_stereo import DisparityImage
 from maris_vision.rig import StereoRig
 
 RIG = StereoRig.load(DEFAULT_RIG)
-UNBIASED = RegionModality(RegionParams(edge_bias_px=0.0))  # the synthetic evidence has no network's edge bias
 PROJECTIONS = {"left": RIG.P1, "right": RIG.P2}
+UNBIASED = region_modalities(PROJECTIONS, RegionParams(edge_bias_px=0.0))  # the synthetic evidence has no network's edge bias
+LEFT = UNBIASED[0]
 
 
 @pytest.fixture(scope="module")
@@ -36,6 +39,12 @@ def amphora() -> Body:
 def _pose(distance: float = 1.4) -> np.ndarray:
     R = rotation_about_axis([0.3, 1.0, 0.2], 1.2)
     return make_T(R, [0.05, -0.03, distance])
+
+
+def _lines(modality: RegionModality, T: np.ndarray, contour, evidence: EvidenceImage, step_px: float) -> LineFit:
+    """The modality's line fits for the contour projected at T."""
+    uv = projection(modality.P, contour.points_obj @ T[:3, :3].T + T[:3, 3])
+    return modality.fit_lines(uv, contour.normals_uv, evidence, step_px)
 
 
 def _evidence(body: Body, T: np.ndarray) -> dict[str, EvidenceImage]:
@@ -88,7 +97,7 @@ def test_line_fits_see_the_edge_beyond_a_shrunken_contour(pipe):
     further = T.copy()
     further[:3, 3] *= 1.05  # 5 % further away: the projected outline shrinks, the true edge is outside it
     contour = pipe.contour(further, RIG.P1, RIG.size)
-    _, lines = UNBIASED.equations(further, RIG.P1, contour, evidence["left"], 1.0)
+    lines = _lines(LEFT, further, contour, evidence["left"], 1.0)
     assert np.median(lines.displacement) > 0.3
 
 
@@ -96,9 +105,9 @@ def test_an_evidence_image_states_its_own_edge_bias(pipe):
     T = _pose()
     contour = pipe.contour(T, RIG.P1, RIG.size)
     plain = _evidence(pipe, T)["left"]
-    _, unbiased = UNBIASED.equations(T, RIG.P1, contour, plain, 1.0)
+    unbiased = _lines(LEFT, T, contour, plain, 1.0)
     fat = EvidenceImage(plain.probability, plain.x0, plain.y0, plain.masked, edge_bias_px=0.5)
-    _, corrected = UNBIASED.equations(T, RIG.P1, contour, fat, 1.0)  # the image's bias wins over the modality's 0
+    corrected = _lines(LEFT, T, contour, fat, 1.0)  # the image's bias wins over the modality's 0
     np.testing.assert_allclose(corrected.displacement, unbiased.displacement - 0.5)
 
 
@@ -116,8 +125,8 @@ def test_line_fits_match_the_posterior_computed_from_float64_logarithms(pipe, st
     else:
         evidence = _evidence(pipe, T)["left"]
     uv = projection(RIG.P1, contour.points_obj @ further[:3, :3].T + further[:3, 3])
-    p = UNBIASED.params
-    lines = UNBIASED.fit_lines(uv, contour.normals_uv, evidence, step_px)
+    p = LEFT.params
+    lines = LEFT.fit_lines(uv, contour.normals_uv, evidence, step_px)
     assert len(lines.index) > 50
     # The same posterior written out in the log domain, in float64, from the same samples.
     steps = np.arange(p.samples) - (p.samples - 1) / 2.0
@@ -138,7 +147,7 @@ def test_line_fits_match_the_posterior_computed_from_float64_logarithms(pipe, st
 
 def test_a_step_model_whose_likelihood_would_underflow_is_refused():
     with pytest.raises(ValueError, match="underflow"):
-        RegionModality(RegionParams(samples=41, probability_clip=0.01))
+        RegionModality("left", RIG.P1, RegionParams(samples=41, probability_clip=0.01))
 
 
 def test_huber_weights_bound_the_pull_of_a_far_edge(pipe):
@@ -151,9 +160,11 @@ def test_huber_weights_bound_the_pull_of_a_far_edge(pipe):
     prob = ev.probability.copy()
     cv2.circle(prob, (int(u), int(v)), 4, 0.95, -1)
     pushed = EvidenceImage(prob, ev.x0, ev.y0, ev.masked)
-    robust, plain = RegionModality(RegionParams(edge_bias_px=0.0)), RegionModality(RegionParams(edge_bias_px=0.0, huber_samples=0.0))
-    eq_robust, lines = robust.equations(T, RIG.P1, one, pushed, 1.0)
-    eq_plain, _ = plain.equations(T, RIG.P1, one, pushed, 1.0)
+    robust = RegionModality("left", RIG.P1, RegionParams(edge_bias_px=0.0))
+    plain = RegionModality("left", RIG.P1, RegionParams(edge_bias_px=0.0, huber_samples=0.0))
+    measurements, iteration = Measurements({"left": pushed}), Iteration(1.0, {"left": one})
+    eq_robust, eq_plain = (m.equations(T, measurements, iteration) for m in (robust, plain))
+    lines = _lines(robust, T, one, pushed, 1.0)
     assert lines.displacement[0] > 4.0
     ratio = np.trace(eq_robust.H) / np.trace(eq_plain.H)
     np.testing.assert_allclose(ratio, 2.0 / abs(lines.displacement[0]), rtol=1e-6)
@@ -165,7 +176,7 @@ def test_gauss_newton_converges_from_a_perturbed_pose(name):
     T_true = _pose()
     optimizer = Optimizer(body, PROJECTIONS, RIG.size, UNBIASED)
     start = T_true @ se3_exp([0.04, -0.03, 0.02, 0.015, -0.01, 0.02])
-    refined = optimizer.refine(start, _evidence(body, T_true))
+    refined = optimizer.refine(start, Measurements(_evidence(body, T_true)))
     err_t = np.linalg.norm(refined.T_rect_obj[:3, 3] - T_true[:3, 3])
     assert err_t < 0.006  # 0.4 % of the range: what the evidence's own rasterisation error allows
     assert min(silhouette_iou(refined.contours[s].silhouette, _evidence(body, T_true)[s]) for s in PROJECTIONS) > 0.9
@@ -175,9 +186,9 @@ def test_refinement_stops_early_once_its_steps_are_negligible(pipe):
     T_true = _pose()
     evidence = _evidence(pipe, T_true)
     start = T_true @ se3_exp([0.01, 0.0, 0.0, 0.005, 0.0, 0.0])
-    early = Optimizer(pipe, PROJECTIONS, RIG.size, UNBIASED).refine(start, evidence)
+    early = Optimizer(pipe, PROJECTIONS, RIG.size, UNBIASED).refine(start, Measurements(evidence))
     never = OptimizerParams(converged_rotation_rad=0.0, converged_translation_m=0.0)
-    full = Optimizer(pipe, PROJECTIONS, RIG.size, UNBIASED, params=never).refine(start, evidence)
+    full = Optimizer(pipe, PROJECTIONS, RIG.size, UNBIASED, params=never).refine(start, Measurements(evidence))
     assert full.iterations == len(never.steps_px)
     assert early.iterations < full.iterations
     assert np.linalg.norm(early.T_rect_obj[:3, 3] - full.T_rect_obj[:3, 3]) < 5e-4
@@ -197,14 +208,14 @@ def test_the_pipe_does_not_spin_about_its_axis(pipe):
     """The spin is unobservable: the damped update leaves it where the prediction put it."""
     T_true = _pose()
     optimizer = Optimizer(pipe, PROJECTIONS, RIG.size, UNBIASED)
-    refined = optimizer.refine(T_true, _evidence(pipe, T_true))
+    refined = optimizer.refine(T_true, Measurements(_evidence(pipe, T_true)))
     spin = np.linalg.inv(T_true[:3, :3]) @ refined.T_rect_obj[:3, :3]
     assert np.degrees(np.arccos(np.clip((np.trace(spin) - 1) / 2, -1, 1))) < 0.5
 
 
 def test_covariance_reports_the_unobservable_spin_as_unconstrained(pipe):
     T_true = _pose()
-    refined = Optimizer(pipe, PROJECTIONS, RIG.size, UNBIASED).refine(T_true, _evidence(pipe, T_true))
+    refined = Optimizer(pipe, PROJECTIONS, RIG.size, UNBIASED).refine(T_true, Measurements(_evidence(pipe, T_true)))
     cov = covariance_cam(refined.equations.H, T_true[:3, :3], 1.0, pipe.symmetry_axes)
     axis_cam = T_true[:3, :3] @ pipe.symmetry_axes[0]
     spin_var = axis_cam @ cov[3:, 3:] @ axis_cam
@@ -214,7 +225,7 @@ def test_covariance_reports_the_unobservable_spin_as_unconstrained(pipe):
 
 def test_refinement_from_a_pose_outside_the_view_or_at_the_camera_stays_finite(pipe):
     optimizer = Optimizer(pipe, PROJECTIONS, RIG.size, UNBIASED)
-    evidence = _evidence(pipe, _pose())
+    evidence = Measurements(_evidence(pipe, _pose()))
     for T in (make_T(np.eye(3), [25.0, 0.0, 1.0]), make_T(np.eye(3), [0.0, 0.0, 0.12])):
         refined = optimizer.refine(T, evidence)
         assert np.all(np.isfinite(refined.T_rect_obj))
@@ -246,9 +257,9 @@ def test_stereo_depth_pulls_a_prediction_centimetres_off_in_depth_back(pipe, tru
     T_true = _pose(1.2)
     blank = {side: EvidenceImage.of(np.full((RIG.size[1], RIG.size[0]), 0.5, np.float32), (0, 0, *RIG.size), None) for side in PROJECTIONS}
     depth = DepthModality(pipe, RIG.P1, RIG.baseline_m)
-    optimizer = Optimizer(pipe, PROJECTIONS, RIG.size, UNBIASED, depth)
+    optimizer = Optimizer(pipe, PROJECTIONS, RIG.size, [*UNBIASED, depth])
     start = make_T(T_true[:3, :3], T_true[:3, 3] * (1.0 - 0.03 / 1.2))  # 3 cm nearer along the line of sight
-    refined = optimizer.refine(start, blank, disparity=true_disparity(pipe, T_true))
+    refined = optimizer.refine(start, Measurements(blank, true_disparity(pipe, T_true)))
     # Most of the way: the pose prior (about 3 cm) still holds a share against stereo's sigma.
     # A gate narrowed to 1 cm left it 28 mm off.
     assert abs(refined.T_rect_obj[2, 3] - T_true[2, 3]) < 0.012
@@ -263,7 +274,8 @@ def test_stereo_that_spreads_is_trusted_less(pipe, true_disparity):
     depth = DepthModality(pipe, RIG.P1, RIG.baseline_m)
     assert depth.params.disparity_sigma_px == 2.5 and depth.params.spread_factor == 2.5
     along_sight = np.array([0, 0, 0, *(T[:3, 3] / np.linalg.norm(T[:3, 3]))])  # a translation along the line of sight
-    information = [along_sight @ depth.equations(T, d, 0.15).H @ along_sight for d in (exact, scattered)]
+    no_contours = Iteration(1.0, {})
+    information = [along_sight @ depth.equations(T, Measurements({}, d), no_contours).H @ along_sight for d in (exact, scattered)]
     # Along the normals the 3 px scatter spreads the residuals by 1.6 px (the normals face the rays
     # at an angle): sigma 2.5 x 1.6 = 4 px against the floor of 2.5 px, (2.5 / 4)^2 = 0.39.
     assert 0.2 < information[1] / information[0] < 0.5

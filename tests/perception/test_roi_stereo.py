@@ -3,9 +3,8 @@
 import cv2
 import numpy as np
 
-from maris_vision.perception.modalities.region import EvidenceImage
-from maris_vision.perception.roi_stereo import RoiStereo
-from maris_vision.perception.tracker import object_only
+from maris_vision.perception.evidence import EvidenceImage
+from maris_vision.perception.roi_stereo import RoiStereo, object_only
 
 H, W = 240, 320
 BACKGROUND_DISPARITY, DISC_DISPARITY = 18, 30

@@ -1,21 +1,11 @@
-"""Segmentation network: the tracker's interface, weights errors, deterministic training, committed weights."""
-
-import json
+"""Segmentation network: the tracker's interface, weights errors, the committed weights' size."""
 
 import numpy as np
 import pytest
 import torch
 
-from maris_vision.datasets.bop import FrameAnnotation, SceneWriter, write_rig
 from maris_vision.errors import MarisError
-from maris_vision.geometry import make_T
-from maris_vision.perception import segnet, training
-from maris_vision.rig import StereoRig
-
-H, W = 120, 160
-SIDES = ("left", "right")
-WATER = {"name": "coastal"}
-
+from maris_vision.perception import segnet
 
 @pytest.fixture(autouse=True)
 def one_thread():
@@ -29,49 +19,6 @@ def random_weights(tmp_path_factory):
     path = tmp_path_factory.mktemp("weights") / "segnet.pt"
     segnet.save_weights(segnet.SegNet(), path, {})
     return path
-
-
-def _rig() -> StereoRig:
-    K = np.array([[120.0, 0, W / 2], [0, 120.0, H / 2], [0, 0, 1]])
-    return StereoRig.from_calibration((W, H), K, np.zeros(5), K, np.zeros(5), np.eye(3), [-0.12, 0, 0], np.eye(4))
-
-
-def _camera_image(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A greenish textured background with a coloured ellipse (the object) and a grey bar (the arm)."""
-    yy, xx = np.mgrid[:H, :W]
-    cx, cy, a, b = rng.uniform(50, 110), rng.uniform(40, 80), rng.uniform(15, 35), rng.uniform(8, 20)
-    obj = ((xx - cx) / a) ** 2 + ((yy - cy) / b) ** 2 <= 1
-    arm = (xx > 130) & (yy > 70)
-    rgb = (rng.normal(0, 10, (H, W, 3)) + [40, 120, 110]).clip(0, 255)
-    rgb[obj] = rng.uniform(60, 250, 3)
-    rgb[arm] = 200
-    return rgb.astype(np.uint8), obj & ~arm, arm
-
-
-def _write_synthetic(root, scenes: int = 2, frames: int = 3) -> None:
-    """A tiny BOP-stereo train split of synthetic frames (no rendering)."""
-    rng = np.random.default_rng(3)
-    write_rig(root, _rig())
-    for scene_id in range(scenes):
-        writer = SceneWriter(root, "train", scene_id, WATER, "static")
-        for im_id in range(frames):
-            rgb, ann = {}, {}
-            for side in SIDES:
-                rgb[side], visib, arm = _camera_image(rng)
-                ann[side] = FrameAnnotation(np.eye(4), _rig().K(side), [1], [make_T(np.eye(3), [0, 0, 1.0])],
-                                            [visib], [visib], arm)  # fmt: skip
-            depth = {side: np.full((H, W), 1.0, np.float32) for side in SIDES}
-            robot = {"stamp_ns": im_id, "joint_names": [], "joint_angles": [], "T_world_vehicle_nav": np.eye(4),
-                     "T_world_vehicle_true": np.eye(4)}  # fmt: skip
-            writer.add_frame(im_id, rgb, depth, ann, robot)
-        writer.finish()
-
-
-@pytest.fixture(scope="module")
-def synthetic(tmp_path_factory):
-    root = tmp_path_factory.mktemp("synthetic")
-    _write_synthetic(root)
-    return root
 
 
 def test_probability_shapes_and_range(random_weights):
@@ -125,36 +72,3 @@ def test_weights_errors_name_the_file(tmp_path):
 
 def test_weights_are_small():
     assert segnet.DEFAULT_WEIGHTS.stat().st_size <= 5 * 2**20
-
-
-def test_training_is_deterministic(synthetic, tmp_path):
-    runs = []
-    for name in ("a", "b"):
-        out = tmp_path / name / "net.pt"
-        record = training.train(synthetic, out, epochs=1, steps_per_epoch=1, progress=False, seed=5)
-        runs.append(torch.load(out, weights_only=True)["state"])
-        assert (tmp_path / name / "net_training.png").is_file()
-        log = json.loads((tmp_path / name / "net_training.json").read_text())
-        assert log["settings"]["seed"] == 5 and len(log["history"]) == 1 == len(record["history"])
-    assert runs[0].keys() == runs[1].keys()
-    assert all(torch.equal(runs[0][k], runs[1][k]) for k in runs[0])
-
-
-def test_training_input_errors(tmp_path, synthetic):
-    with pytest.raises(MarisError, match="not found"):
-        training.train(tmp_path / "nothing", tmp_path / "w.pt", progress=False)
-    with pytest.raises(MarisError, match="no 'test' split"):
-        training.evaluate_iou(synthetic, "test", weights=None)
-
-
-def test_evaluate_iou_runs(synthetic, random_weights):
-    result = training.evaluate_iou(synthetic, "train", weights=random_weights, stride=1)
-    assert result["count"]["all"] == 12
-    assert 0.0 <= result["roi_iou"]["all"] <= 1.0 and 0.0 <= result["full_iou"]["coastal"] <= 1.0
-
-
-def test_committed_weights_segment_a_smoke_frame(smoke):
-    """The committed net on a rendered frame of an object it was not trained on: IoU far above chance."""
-    result = training.evaluate_iou(smoke, "test", stride=1)
-    assert result["roi_iou"]["all"] > 0.7
-    assert result["full_iou"]["all"] > 0.4

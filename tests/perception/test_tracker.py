@@ -7,10 +7,12 @@ import numpy as np
 import pytest
 
 from maris_vision.datasets.bop import BopStereoDataset
-from maris_vision.datasets.evaluate import live_frame
 from maris_vision.datasets.metrics import Symmetry, pose_error
 from maris_vision.geometry import make_T, rotation_about_axis
-from maris_vision.perception.tracker import STATES, Tracker, TrackerConfig
+from maris_vision.estimate import TRACKER_STATES
+from maris_vision.perception.recheck import RecheckParams
+from maris_vision.perception.tracker import Tracker, TrackerConfig
+from maris_vision.perception.view import FrameView
 from maris_vision.robot import UVMSModel
 
 
@@ -27,7 +29,7 @@ def tracker(smoke_dataset):
 
 def _run(tracker, samples):
     tracker.reset()
-    return [(s, tracker.process(live_frame(s))) for s in samples]
+    return [(s, tracker.process(s.live_frame())) for s in samples]
 
 
 def test_locks_from_nothing_and_tracks_within_centimetres(tracker, smoke_dataset):
@@ -64,25 +66,25 @@ def _bad(frame, **changes):
 def test_bad_input_gives_lost_with_a_reason_and_never_a_confident_pose(tracker, smoke_dataset, spoil, reason):
     samples = list(smoke_dataset.frames(smoke_dataset.scenes()[0]))
     tracker.reset()
-    good = tracker.process(live_frame(samples[0]))
-    bad = tracker.process(spoil(live_frame(samples[1])))
+    good = tracker.process(samples[0].live_frame())
+    bad = tracker.process(spoil(samples[1].live_frame()))
     assert bad.state == "lost" and bad.confidence == 0.0 and reason in bad.reason
-    after = tracker.process(live_frame(samples[2]))  # the bad frame left the tracker's state alone
+    after = tracker.process(samples[2].live_frame())  # the bad frame left the tracker's state alone
     assert good.state == after.state == "tracking"
-    assert after.state in STATES
+    assert after.state in TRACKER_STATES
 
 
 def test_without_the_arm_mask_it_still_runs(smoke_dataset):
     first = next(smoke_dataset.frames(smoke_dataset.scenes()[0]))
     bare = Tracker(smoke_dataset.rig(), smoke_dataset.model(first.gt["left"][0].obj_id), config=TrackerConfig(arm_mask=False))
     assert bare.masker is None
-    assert bare.process(live_frame(first)).state in STATES
+    assert bare.process(first.live_frame()).state in TRACKER_STATES
 
 
 def test_track_writes_a_video_of_both_images(smoke, tmp_path):
     import cv2
 
-    from maris_vision.perception.track_video import track_scene
+    from maris_vision.datasets.track_video import track_scene
 
     video = tmp_path / "scene0.mp4"
     records = track_scene(smoke, 0, video)
@@ -95,7 +97,7 @@ def test_track_writes_a_video_of_both_images(smoke, tmp_path):
 
 def test_track_names_a_missing_scene(smoke, tmp_path):
     from maris_vision.errors import MarisError
-    from maris_vision.perception.track_video import track_scene
+    from maris_vision.datasets.track_video import track_scene
 
     with pytest.raises(MarisError, match="scene 99 not in the dataset"):
         track_scene(smoke, 99, tmp_path / "x.mp4")
@@ -105,24 +107,24 @@ def test_the_stereo_reads_only_the_rectified_rois(tracker, smoke_dataset):
     """Tracking rectifies each camera's ROI (and the histograms' band) only: the disparity is what the whole images give."""
     samples = list(smoke_dataset.frames(smoke_dataset.scenes()[0]))
     _run(tracker, samples[:2])  # locked: a pose to predict the ROIs from
-    frame = live_frame(samples[2])
+    frame = samples[2].live_frame()
     T = tracker._T_rect_obj
-    rois, span = tracker._rois(T), tracker._depth_span(T)
-    part = tracker._rectify(frame, tracker._regions(rois))
-    whole = tracker._rectify(frame, None)
+    rois, span = tracker.geometry.rois(T), tracker.geometry.depth_span(T)
     masks = tracker.masker.masks(frame.joint_names, frame.joint_angles)
-    evidence = tracker._evidence(part, masks, rois, tracker.evidence)
-    from_part = tracker._disparity(part, masks, evidence, rois["left"], span).disparity
-    from_whole = tracker._disparity(whole, masks, evidence, rois["left"], span).disparity
+    part, whole = (FrameView(tracker.rectifier.pair(frame.rgb, regions), masks, tracker.geometry, tracker.stereo)
+                   for regions in (tracker.geometry.regions(rois, tracker.evidence.context_px), None))  # fmt: skip
+    evidence = part.evidence(rois, tracker.evidence)
+    from_part = part.disparity(evidence, rois["left"], span).disparity
+    from_whole = whole.disparity(evidence, rois["left"], span).disparity
     assert np.isfinite(from_part).mean() > 0.05
     np.testing.assert_array_equal(from_part, from_whole)
 
 
 def test_rectifying_a_region_matches_the_whole_image_there(tracker, smoke_dataset):
-    frame = live_frame(next(smoke_dataset.frames(smoke_dataset.scenes()[0])))
-    whole = tracker._rectify(frame, None)
+    frame = next(smoke_dataset.frames(smoke_dataset.scenes()[0])).live_frame()
+    whole = tracker.rectifier.pair(frame.rgb)
     regions = {"left": (100, 50, 420, 300), "right": (60, 80, 380, 330)}
-    part = tracker._rectify(frame, regions)
+    part = tracker.rectifier.pair(frame.rgb, regions)
     for side, (x0, y0, x1, y1) in regions.items():
         np.testing.assert_array_equal(part[side][y0:y1, x0:x1], whole[side][y0:y1, x0:x1])
         assert not part[side][:y0].any() and not part[side][:, :x0].any() and not part[side][y1:].any()
@@ -140,7 +142,7 @@ def _wrong_lock(tracker, samples):
     turn = make_T(rotation_about_axis(centre / np.linalg.norm(centre), np.pi / 2), np.zeros(3))
     about_centre = make_T(np.eye(3), centre) @ turn @ make_T(np.eye(3), -centre)
     tracker._T_rect_obj = about_centre @ T
-    return tracker.process(live_frame(samples[2]))
+    return tracker.process(samples[2].live_frame())
 
 
 def test_a_doubtful_track_is_rechecked_and_a_clearly_better_detection_replaces_it(smoke_dataset):
@@ -149,8 +151,8 @@ def test_a_doubtful_track_is_rechecked_and_a_clearly_better_detection_replaces_i
     samples = list(smoke_dataset.frames(scene))
     model = smoke_dataset.model(samples[0].gt["left"][0].obj_id)
     rig = smoke_dataset.rig()
-    never = Tracker(rig, model, config=TrackerConfig(recheck_after=10**6))
-    at_once = Tracker(rig, model, config=TrackerConfig(recheck_after=1))
+    never = Tracker(rig, model, config=TrackerConfig(recheck=RecheckParams(after=10**6)))
+    at_once = Tracker(rig, model, config=TrackerConfig(recheck=RecheckParams(after=1)))
     kept, rechecked = _wrong_lock(never, samples), _wrong_lock(at_once, samples)
     truth = samples[2].gt["left"][0].T_cam_obj
     assert "recheck" not in kept.timings_ms and _rotation_error_deg(kept.T_cam_left_obj, truth, model) > 45
@@ -162,8 +164,8 @@ def test_a_recheck_never_trades_a_good_track_for_a_worse_pose(smoke_dataset, cap
     """Re-checking every frame (as if each were doubtful) keeps the track within 1.5 cm and 5 deg on both smoke scenes."""
     first = next(smoke_dataset.frames(smoke_dataset.scenes()[0]))
     model = smoke_dataset.model(first.gt["left"][0].obj_id)
-    tracker = Tracker(smoke_dataset.rig(), model, config=TrackerConfig(recheck_after=1, recheck_below=1.01))
-    with caplog.at_level(logging.DEBUG, logger="maris_vision.perception.tracker"):
+    tracker = Tracker(smoke_dataset.rig(), model, config=TrackerConfig(recheck=RecheckParams(after=1, below=1.01)))
+    with caplog.at_level(logging.DEBUG, logger="maris_vision.perception.recheck"):
         results = [result for scene in smoke_dataset.scenes() for result in _run(tracker, list(smoke_dataset.frames(scene)))[1:]]
     assert sum("re-check: the track stands" in message for message in caplog.messages) >= len(results) // 2  # the scores were compared
     for sample, estimate in results:

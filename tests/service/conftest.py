@@ -5,7 +5,6 @@ import pytest
 from service_helpers import Stamps, connect, start_service
 
 from maris_vision.datasets.bop import BopStereoDataset
-from maris_vision.datasets.evaluate import live_frame
 from maris_vision.service.config import load_config
 
 
@@ -13,7 +12,7 @@ from maris_vision.service.config import load_config
 def smoke_frames(smoke):
     """(LiveFrame, true T_cam_left_obj) for every frame of the smoke set's first scene."""
     dataset = BopStereoDataset(smoke, "test")
-    return [(live_frame(s), s.gt["left"][0].T_cam_obj) for s in dataset.frames(dataset.scenes()[0])]
+    return [(s.live_frame(), s.gt["left"][0].T_cam_obj) for s in dataset.frames(dataset.scenes()[0])]
 
 
 @pytest.fixture(scope="session")

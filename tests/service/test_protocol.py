@@ -10,7 +10,7 @@ from maris_vision.service.frames import (
     decode_image,
     encode_image,
     frame_message,
-    live_frame,
+    frame_from_message,
 )
 from maris_vision.service.protocol import Frame, ProtocolError
 
@@ -28,7 +28,7 @@ def _frame(seed=0, size=(64, 48)) -> LiveFrame:
 def test_frame_round_trip_is_lossless(encoding):
     frame = _frame()
     message = protocol.decode(protocol.encode(frame_message(frame, 7, encoding)), Frame)
-    back = live_frame(message, (64, 48))
+    back = frame_from_message(message, (64, 48))
     assert message.seq == 7 and back.stamp_ns == 123 and back.joint_names == frame.joint_names
     np.testing.assert_array_equal(back.rgb["left"], frame.rgb["left"])
     np.testing.assert_allclose(back.T_world_vehicle_nav, frame.T_world_vehicle_nav, atol=1e-12)
@@ -73,14 +73,14 @@ def test_malformed_bytes_raise_protocol_error(payload, match):
 def test_image_problems_are_named():
     frame = frame_message(_frame(), 1)
     with pytest.raises(ProtocolError, match="the left image is 64x48, the rig's cameras are 640x480"):
-        live_frame(frame, (640, 480))
+        frame_from_message(frame, (640, 480))
     frame.right.data = frame.right.data[:-3]
     with pytest.raises(ProtocolError, match="right rgb8 image has"):
-        live_frame(frame, (64, 48))
+        frame_from_message(frame, (64, 48))
     frame = frame_message(_frame(), 1, "png")
     frame.left.data = frame.left.data[:40]
     with pytest.raises(ProtocolError, match="not a readable png"):
-        live_frame(frame, (64, 48))
+        frame_from_message(frame, (64, 48))
 
 
 def test_requests_decode_by_type():

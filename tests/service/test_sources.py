@@ -4,6 +4,7 @@ import pytest
 from service_helpers import connect, start_service
 
 from maris_vision.errors import MarisError
+from maris_vision.estimate import TRACKER_STATES
 from maris_vision.service import protocol
 from maris_vision.service.sources import ReplaySource, SimSource, make_source
 
@@ -26,7 +27,7 @@ def test_source_frames_become_poses(kind, smoke, smoke_config):
             source.start(service)
             poses = _poses(client, 3)
             assert len(poses) == 3, f"{kind}: {len(poses)} poses"
-            assert all(p.state in protocol.STATES for p in poses)
+            assert all(p.state in TRACKER_STATES for p in poses)
             assert [p.frame_seq for p in poses] == sorted(p.frame_seq for p in poses)
             status = client.control.status()
             assert status.frames_rejected == 0 and status.errors == 0

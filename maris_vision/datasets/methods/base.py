@@ -9,24 +9,14 @@ truth otherwise.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
+from maris_vision.estimate import PoseEstimate
 from maris_vision.objects import ObjectModel
 from maris_vision.perception.frame import LiveFrame
 from maris_vision.rig import StereoRig
-
-
-@dataclass(frozen=True)
-class Estimate:
-    """A method's answer for one frame: the object's pose in the left optical frame and its belief in it."""
-
-    T_cam_left_obj: NDArray[np.float64]
-    score: float = 1.0  # confidence in [0, 1]
-    state: str = "tracking"  # "searching", "tracking" or "lost"
-    timings_ms: dict[str, float] = field(default_factory=dict)
 
 
 class Method(ABC):
@@ -40,5 +30,5 @@ class Method(ABC):
         """Reset for a new sequence of the object `model` seen by `rig`."""
 
     @abstractmethod
-    def process(self, frame: LiveFrame) -> Estimate | None:
-        """The estimate for this frame, or None when the method has nothing to report."""
+    def process(self, frame: LiveFrame) -> PoseEstimate | None:
+        """The estimate for this frame (with a pose), or None when the method has nothing to report."""

@@ -23,9 +23,11 @@ import open3d as o3d
 import trimesh
 from numpy.typing import NDArray
 
-from maris_vision.datasets.methods.base import Estimate, LiveFrame, Method
+from maris_vision.datasets.methods.base import Method
+from maris_vision.estimate import PoseEstimate
 from maris_vision.geometry import invert_T, transform_points
 from maris_vision.objects import ObjectModel
+from maris_vision.perception.frame import LiveFrame
 from maris_vision.perception.roi_stereo import semi_global_matcher
 from maris_vision.rig import StereoRig
 
@@ -100,7 +102,7 @@ class IcpBaseline(Method):
         self._T_cam_obj = np.array(first_pose, dtype=float)
         self._T_world_cam_prev = None
 
-    def process(self, frame: LiveFrame) -> Estimate:
+    def process(self, frame: LiveFrame) -> PoseEstimate:
         """Track the object into this frame: predict, triangulate, crop, register.
 
         Timings: "rectify" (remap and grey), "sgbm" (disparity and 3-D points), "icp" (crop,
@@ -121,11 +123,11 @@ class IcpBaseline(Method):
         scene = scene_cloud(near, p.voxel_m, p.normal_radius_m) if len(near) >= p.min_scene_points else None
         if scene is None or len(scene.points) < p.min_scene_points:  # nothing to register to: keep the prediction
             timings["icp"] = 1e3 * (time.perf_counter() - t2)
-            return self._report(Estimate(T_pred, score=0.0, state="lost", timings_ms=timings))
+            return self._report(PoseEstimate(T_pred, "lost", 0.0, timings_ms=timings))
         T_cam_obj, fitness = register(self._model_cloud, scene, T_pred, centre, p)
         timings["icp"] = 1e3 * (time.perf_counter() - t2)
         state = "tracking" if fitness >= p.min_fitness else "lost"
-        return self._report(Estimate(T_cam_obj, score=fitness, state=state, timings_ms=timings))
+        return self._report(PoseEstimate(T_cam_obj, state, fitness, timings_ms=timings))
 
     def _predict(self, T_world_vehicle_nav: NDArray[np.float64]) -> NDArray[np.float64]:
         """The previous pose moved by the camera's motion since the previous frame (navigation's estimate)."""
@@ -137,7 +139,7 @@ class IcpBaseline(Method):
             return self._T_cam_obj.copy()
         return invert_T(T_world_cam) @ T_prev @ self._T_cam_obj
 
-    def _report(self, estimate: Estimate) -> Estimate:
+    def _report(self, estimate: PoseEstimate) -> PoseEstimate:
         """Keep the estimate as the next frame's starting point and return it."""
         self._T_cam_obj = np.array(estimate.T_cam_left_obj, dtype=float)
         return estimate

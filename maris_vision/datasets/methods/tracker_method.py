@@ -2,20 +2,16 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 from numpy.typing import NDArray
 
-from maris_vision.datasets.methods.base import Estimate, LiveFrame, Method
-from maris_vision.errors import MarisError
+from maris_vision.datasets.methods.base import Method
+from maris_vision.estimate import PoseEstimate
 from maris_vision.objects import ObjectModel
+from maris_vision.perception.frame import LiveFrame
 from maris_vision.perception.tracker import Tracker, TrackerConfig
 from maris_vision.rig import StereoRig
 from maris_vision.robot import UVMSModel
-
-# The tracker switches (`maris eval --no-arm-mask` and the like, and the bench's variants): TrackerConfig fields.
-SWITCHES = ("arm_mask", "preprocess", "segnet", "depth", "fuse_histograms", "remember_orientation")
 
 
 class TrackerMethod(Method):
@@ -31,11 +27,8 @@ class TrackerMethod(Method):
 
     @classmethod
     def with_switches(cls, **switches: bool) -> TrackerMethod:
-        """The default tracker with some switches set, e.g. arm_mask=False."""
-        unknown = set(switches) - set(SWITCHES)
-        if unknown:
-            raise MarisError(f"unknown tracker switch {sorted(unknown)}; known: {list(SWITCHES)}")
-        return cls(replace(TrackerConfig(), **switches))
+        """The default tracker with some switches set, e.g. arm_mask=False (MarisError for an unknown one)."""
+        return cls(TrackerConfig.with_switches(**switches))
 
     def start_sequence(self, rig: StereoRig, model: ObjectModel, first_pose: NDArray[np.float64] | None) -> None:
         """Reuse the object's tracker (its body and maps are built once) and reset it."""
@@ -45,11 +38,9 @@ class TrackerMethod(Method):
         self._tracker = self._trackers[key]
         self._tracker.reset()
 
-    def process(self, frame: LiveFrame) -> Estimate | None:
+    def process(self, frame: LiveFrame) -> PoseEstimate | None:
         """The tracker's estimate; None while it has never found the object."""
         if self._tracker is None:
             raise RuntimeError("process() called before start_sequence()")
-        result = self._tracker.process(frame)
-        if result.T_cam_left_obj is None:
-            return None
-        return Estimate(result.T_cam_left_obj, score=result.confidence, state=result.state, timings_ms=result.timings_ms)
+        estimate = self._tracker.process(frame)
+        return None if estimate.T_cam_left_obj is None else estimate

@@ -1,11 +1,21 @@
-"""What every modality hands the optimizer: normal equations in the body twist (omega, v) of the object frame."""
+"""The modality interface: every source of evidence about the pose hands the optimizer normal equations.
+
+As in M3T (DLR's 3DObjectTracking), a modality turns one frame's measurements into the gradient and
+Hessian of its cost at the current pose, in the body twist (omega, v) of the object frame; the
+optimizer sums whatever modalities it holds and takes the Gauss-Newton step.
+"""
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+
+from maris_vision.perception.body import Contour
+from maris_vision.perception.evidence import EvidenceImage
+from maris_vision.perception.roi_stereo import DisparityImage
 
 
 @dataclass
@@ -29,6 +39,32 @@ class NormalEquations:
 
     def __add__(self, other: NormalEquations) -> NormalEquations:
         return NormalEquations(self.H + other.H, self.g + other.g, self.count + other.count)
+
+
+@dataclass(frozen=True)
+class Measurements:
+    """One frame's data the modalities read: each rectified camera's object evidence, and the stereo when it ran."""
+
+    evidence: dict[str, EvidenceImage]  # side -> evidence of that camera's region of interest
+    disparity: DisparityImage | None = None  # the left ROI's disparity; None: no stereo this time
+
+
+@dataclass(frozen=True)
+class Iteration:
+    """What one Gauss-Newton iteration shares with every modality."""
+
+    step_px: float  # sample spacing of the correspondence lines (coarse first, for capture range)
+    contours: dict[str, Contour]  # side -> the body's outline, drawn at the pose of the last correspondence update
+
+
+class Modality(ABC):
+    """One kind of evidence about the object's pose."""
+
+    name: str
+
+    @abstractmethod
+    def equations(self, T_rect_obj: NDArray[np.float64], measurements: Measurements, iteration: Iteration) -> NormalEquations:
+        """The normal equations of this modality's residuals at the pose (rectified left frame); zero ones when it has no data."""
 
 
 def twist_rows(points_obj: NDArray[np.float64], directions_obj: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from maris_vision.perception.body import Body, projection
-from maris_vision.perception.modalities.base import NormalEquations, twist_rows
+from maris_vision.perception.modalities.base import Iteration, Measurements, Modality, NormalEquations, twist_rows
 from maris_vision.perception.roi_stereo import DisparityImage
 
 
@@ -26,25 +26,22 @@ class DepthParams:
 
     # Sigma is set per frame by the stereo's own spread: at least `disparity_sigma_px`, and at least
     # `spread_factor` times the robust spread (1.4826 MAD) of the partners' residuals, along the
-    # normals, in disparity units (a 3 px scatter of the disparities spreads them by 1.6 px). On
-    # a textureless body in haze the matcher reads too far, more so the murkier the water, and its
-    # residuals spread with that bias; in clear water they stay within a pixel or so. Test split,
-    # grasp-ready within 1.2 m clear / coastal / turbid, against a fixed 5 px: 96.6 -> 100 /
-    # 100 -> 95.5 / 84.2 -> 83.5 %; median within 1 m 4.3 -> 2.5 / 2.6 -> 2.5 / 3.5 -> 2.5 mm;
-    # clear scenes locked 75 -> 100 %. A fixed 2.5 px: 100 / 93.9 / 75.5 %, turbid median 9.6 mm.
-    # A second set (test.yaml with seed 21): 100 -> 97.3 / 92.6 -> 91.6 / 96.8 -> 96.8 %, clear
-    # median 3.7 -> 2.5 mm, coastal 5 cm / 5 deg 95.0 -> 97.1 %, coastal arm occlusion 57.9 -> 60.0 %.
-    # Worse: trained objects in turbid water (test_trained.yaml), 5 cm / 5 deg 75.8 -> 62.5 %. A box
-    # detected 52 deg off stays there for 24 frames; at 2x or 3x the spread (and before) it leaves
-    # by frame 6-10. Which weights escape that wrong minimum is chance; the detection is the fault.
+    # normals, in disparity units. On a textureless body in haze the matcher reads too far, more so the
+    # murkier the water, and its residuals spread with that bias; in clear water they stay within a pixel
+    # or so (docs/decisions.md: "Depth noise from the residuals' spread").
     disparity_sigma_px: float = 2.5
     spread_factor: float = 2.5
     weight: float = 1.0  # scales this modality's information against the region modality's
     max_points: int = 300
+    # Partners farther than this from the model surface are dropped: gross outliers only (the seabed or
+    # the arm behind the ROI; docs/decisions.md: "Depth gate").
+    gate_m: float = 0.15
 
 
-class DepthModality:
+class DepthModality(Modality):
     """Normal equations from the left ROI's disparity for the body at a pose."""
+
+    name = "depth"
 
     def __init__(self, body: Body, P_left: NDArray[np.float64], baseline_m: float, params: DepthParams = DepthParams()):
         self.body, self.P, self.params = body, P_left, params
@@ -54,8 +51,11 @@ class DepthModality:
         step = max(1, len(points) // params.max_points)
         self._points, self._normals = points[::step], normals[::step]
 
-    def equations(self, T_rect_obj: NDArray[np.float64], disparity: DisparityImage, max_distance_m: float) -> NormalEquations:
-        """Point-to-plane equations (residuals in metres, weighted by 1/sigma_z^2) for partners within `max_distance_m`."""
+    def equations(self, T_rect_obj: NDArray[np.float64], measurements: Measurements, iteration: Iteration) -> NormalEquations:
+        """Point-to-plane equations (residuals in metres, weighted by 1/sigma_z^2) for partners within the gate; none without stereo."""
+        disparity = measurements.disparity
+        if disparity is None:
+            return NormalEquations.zero()
         X, n, facing = self._placed(T_rect_obj)
         uv = projection(self.P, X[facing])
         d = disparity.at(uv)
@@ -67,7 +67,7 @@ class DepthModality:
         ray = X[idx] / X[idx, 2:3]  # the model point's own ray, so the partner lies on it
         partner = ray * z[:, None]
         residual = np.einsum("ij,ij->i", n[idx], partner - X[idx])
-        near = np.abs(residual) <= max_distance_m
+        near = np.abs(residual) <= self.params.gate_m
         if near.sum() < 6:
             return NormalEquations.zero()
         idx, residual, z = idx[near], residual[near], z[near]

@@ -16,10 +16,10 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from maris_vision.perception.body import Contour, projection
-from maris_vision.perception.modalities.base import NormalEquations, twist_rows
+from maris_vision.perception.body import projection
+from maris_vision.perception.evidence import UNINFORMATIVE, EvidenceImage
+from maris_vision.perception.modalities.base import Iteration, Measurements, Modality, NormalEquations, twist_rows
 
-UNINFORMATIVE = 0.5
 _SMALLEST_LIKELIHOOD = 10 * float(np.finfo(np.float32).tiny)  # a line's likelihood stays a normal float32 (the defaults: 0.02**21 = 2e-36)
 
 
@@ -39,35 +39,8 @@ class RegionParams:
     huber_samples: float = 2.0
     # Where the evidence puts an edge relative to the true one (px, outward positive), for evidence
     # that does not state its own (`EvidenceImage.edge_bias_px`): the network segments slightly thin.
-    # Measured at the true poses of the train split (40 scenes, every 4th frame; median per frame):
-    # clear -0.32, coastal -0.36, turbid -0.43 px. Left uncorrected, it reads as scale, i.e. depth,
-    # which the outline's size constrains four times more than its disparity.
+    # Left uncorrected, it reads as scale, i.e. depth (docs/decisions.md: "Evidence edge biases").
     edge_bias_px: float = -0.35
-
-
-@dataclass(frozen=True)
-class EvidenceImage:
-    """Object probability of one rectified image's region of interest; masked pixels set to 0.5."""
-
-    probability: NDArray[np.float32]  # (h, w) of the ROI
-    x0: int
-    y0: int
-    masked: NDArray[np.float32]  # (h, w): 1 where the arm mask excludes the pixel
-    # Where this evidence puts an edge relative to the true one (px, outward positive), if its
-    # provider measured it; None: the region modality's default (`RegionParams.edge_bias_px`).
-    edge_bias_px: float | None = None
-
-    @classmethod
-    def of(cls, probability: NDArray[np.float32], roi: tuple[int, int, int, int], arm: NDArray[np.bool_] | None,
-           edge_bias_px: float | None = None):  # fmt: skip
-        """Evidence from a ROI's probability and the full image's arm mask (None: nothing masked)."""
-        x0, y0, x1, y1 = roi
-        p = np.array(probability, np.float32)  # a copy: the caller's array stays as it was
-        if arm is None:
-            return cls(p, x0, y0, np.zeros(p.shape, np.float32), edge_bias_px)
-        excluded = np.asarray(arm[y0:y1, x0:x1], dtype=bool)
-        p[excluded] = UNINFORMATIVE
-        return cls(p, x0, y0, excluded.astype(np.float32), edge_bias_px)
 
 
 @dataclass(frozen=True)
@@ -79,14 +52,14 @@ class LineFit:
     variance: NDArray[np.float64]
 
 
-class RegionModality:
-    """Correspondence lines on one camera's evidence, and their normal equations."""
+class RegionModality(Modality):
+    """Correspondence lines on one camera's evidence (`side`, rectified projection `P`), and their normal equations."""
 
-    def __init__(self, params: RegionParams = RegionParams()):
+    def __init__(self, side: str, P: NDArray[np.float64], params: RegionParams = RegionParams()):
         if params.probability_clip**params.samples < _SMALLEST_LIKELIHOOD:
             raise ValueError(f"a line's likelihood would underflow float32: probability_clip {params.probability_clip} "
                              f"to the power of {params.samples} samples is below {_SMALLEST_LIKELIHOOD:.0e}")  # fmt: skip
-        self.params = params
+        self.name, self.side, self.P, self.params = f"region_{side}", side, P, params
         n = params.samples
         self._steps = np.arange(n) - (n - 1) / 2.0
         self._offsets = np.arange(params.offset_margin, n - params.offset_margin)
@@ -108,9 +81,7 @@ class RegionModality:
         # The (lines x samples x offsets) likelihoods are the modality's largest cost, so float32 and
         # their product taken directly, without logarithms: every factor lies between p and 1 - p, so
         # (up to rounding) at least `probability_clip`, and the product cannot underflow (checked at
-        # construction). On 50 line fits captured while tracking, the displacements agree with the
-        # float32 sum of logarithms this replaced to 2e-6 px; on the tests' synthetic evidence, with a
-        # float64 log-domain computation to 2e-6 px.
+        # construction; docs/decisions.md: "Line fits in float32, without logarithms").
         like = (2.0 * prob - 1.0)[:, :, None] * h[None]
         like += (1.0 - prob)[:, :, None]
         likelihood = _product_over_samples(like).astype(np.float64)
@@ -130,16 +101,15 @@ class RegionModality:
             self._step_models[step_px] = h
         return h
 
-    def equations(
-        self, T_rect_obj: NDArray[np.float64], P: NDArray[np.float64], contour: Contour, evidence: EvidenceImage, step_px: float
-    ) -> tuple[NormalEquations, LineFit]:
-        """Normal equations that move each contour point, projected at T_rect_obj, onto its line's edge."""
+    def equations(self, T_rect_obj: NDArray[np.float64], measurements: Measurements, iteration: Iteration) -> NormalEquations:
+        """Normal equations that move each contour point of this camera, projected at T_rect_obj, onto its line's edge."""
+        P, contour = self.P, iteration.contours[self.side]
         R, t = T_rect_obj[:3, :3], T_rect_obj[:3, 3]
         X = contour.points_obj @ R.T + t
         uv = projection(P, X)
-        lines = self.fit_lines(uv, contour.normals_uv, evidence, step_px)
+        lines = self.fit_lines(uv, contour.normals_uv, measurements.evidence[self.side], iteration.step_px)
         if len(lines.index) == 0:
-            return NormalEquations.zero(), lines
+            return NormalEquations.zero()
         i = lines.index
         n, Z, ez = contour.normals_uv[i], X[i, 2:3], np.array([0.0, 0.0, 1.0])
         # d(n . uv)/dX for the rectified pinhole u = (P0 . X + P03) / Z, v = (P1 . X) / Z.
@@ -147,8 +117,14 @@ class RegionModality:
         J = twist_rows(contour.points_obj[i], grad @ R)
         w = 1.0 / lines.variance
         if self.params.huber_samples > 0:
+            step_px = iteration.step_px
             w = w * np.minimum(1.0, self.params.huber_samples * step_px / np.maximum(np.abs(lines.displacement), 1e-9))
-        return NormalEquations.from_rows(J, lines.displacement, w), lines
+        return NormalEquations.from_rows(J, lines.displacement, w)
+
+
+def region_modalities(projections: dict[str, NDArray[np.float64]], params: RegionParams = RegionParams()) -> list[RegionModality]:
+    """One region modality per rectified camera (side -> 3x4 P)."""
+    return [RegionModality(side, P, params) for side, P in projections.items()]
 
 
 def _product_over_samples(like: NDArray[np.float32]) -> NDArray[np.float32]:

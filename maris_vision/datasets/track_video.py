@@ -16,10 +16,11 @@ import numpy as np
 from tqdm import tqdm
 
 from maris_vision.datasets.bop import BopStereoDataset
-from maris_vision.datasets.evaluate import live_frame, one_split
+from maris_vision.datasets.evaluate import one_split
 from maris_vision.errors import MarisError
 from maris_vision.geometry import make_T
 from maris_vision.perception.overlay import draw_outline, estimate_colour, tint_mask
+from maris_vision.perception.rectify import Rectifier
 from maris_vision.perception.tracker import Tracker, TrackerConfig
 from maris_vision.rig import SIDES
 
@@ -38,7 +39,7 @@ def track_scene(dataset_dir: str | Path, scene: int, video: str | Path, config: 
     tracker = Tracker(rig, model, config=config)
     T_rect_cam = make_T(rig.R1, np.zeros(3))
     w, h = rig.size
-    maps = {side: rig.rectification_maps(side, cv2.CV_16SC2) for side in SIDES}
+    rectifier = Rectifier(rig)
     Path(video).parent.mkdir(parents=True, exist_ok=True)
     writer = cv2.VideoWriter(str(video), cv2.VideoWriter.fourcc(*"mp4v"), 10.0, (2 * w, h))
     if not writer.isOpened():
@@ -46,7 +47,7 @@ def track_scene(dataset_dir: str | Path, scene: int, video: str | Path, config: 
     records = []
     try:
         for sample in tqdm(frames, desc=f"track scene {scene}", unit="frame"):
-            frame = live_frame(sample)
+            frame = sample.live_frame()
             estimate = tracker.process(frame)
             T_true = sample.gt["left"][0].T_cam_obj
             error_mm = None if estimate.T_cam_left_obj is None else 1e3 * float(np.linalg.norm(estimate.T_cam_left_obj[:3, 3] - T_true[:3, 3]))
@@ -55,7 +56,7 @@ def track_scene(dataset_dir: str | Path, scene: int, video: str | Path, config: 
             masks = tracker.masker.masks(frame.joint_names, frame.joint_angles) if tracker.masker else None
             panels = []
             for side in SIDES:
-                image = cv2.remap(sample.rgb[side], *maps[side], cv2.INTER_LINEAR)
+                image = rectifier.image(side, sample.rgb[side])
                 P = rig.P1 if side == "left" else rig.P2
                 if masks is not None:
                     tint_mask(image, masks[side])
