@@ -12,7 +12,7 @@ from maris_vision.objects import load_object
 from maris_vision.paths import DEFAULT_RIG
 from maris_vision.perception.body import Body, projection
 from maris_vision.perception.evidence import EvidenceImage
-from maris_vision.perception.modalities.base import Iteration, Measurements
+from maris_vision.perception.modalities.base import Iteration, Measurements, Modality, NormalEquations, twist_rows
 from maris_vision.perception.modalities.depth import DepthModality, DepthParams
 from maris_vision.perception.modalities.region import LineFit, RegionModality, RegionParams, region_modalities
 from maris_vision.perception.optimizer import Optimizer, OptimizerParams
@@ -302,3 +302,28 @@ def test_stereo_agreement_tells_the_true_pose_from_a_tilted_or_farther_one(pipe,
     assert depth.agreement(tilted, disparity, 3.0) < 0.4
     assert depth.agreement(farther, disparity, 3.0) < 0.1
     assert depth.agreement(T, DisparityImage(np.full_like(disparity.disparity, np.nan), 0, 0), 3.0) == 0.0
+
+
+class _PointModality(Modality):
+    """A modality written outside the package: the object origin pulled to a point (three rows of residuals)."""
+
+    name = "point"
+
+    def __init__(self, target: np.ndarray, weight: float):
+        self.target, self.weight = target, weight
+
+    def equations(self, T_rect_obj, measurements, iteration):
+        residual = T_rect_obj[:3, :3].T @ (self.target - T_rect_obj[:3, 3])  # in the object frame's axes
+        J = twist_rows(np.zeros((3, 3)), np.eye(3))  # d(a . origin)/d xi for the object axes a
+        return NormalEquations.from_rows(J, residual, np.full(3, self.weight))
+
+
+def test_a_new_modality_joins_the_optimizer_without_changing_it(pipe):
+    """The optimizer sums whatever modalities it holds: one pulling the origin 2 cm sideways moves the refined pose there."""
+    T_true = _pose()
+    blank = {side: EvidenceImage.of(np.full((RIG.size[1], RIG.size[0]), 0.5, np.float32), (0, 0, *RIG.size), None) for side in PROJECTIONS}
+    target = T_true[:3, 3] + np.array([0.02, 0.0, 0.0])
+    refined = Optimizer(pipe, PROJECTIONS, RIG.size, [*UNBIASED, _PointModality(target, 1e8)]).refine(T_true, Measurements(blank))
+    assert np.linalg.norm(refined.T_rect_obj[:3, 3] - target) < 1e-3
+    alone = Optimizer(pipe, PROJECTIONS, RIG.size, UNBIASED).refine(T_true, Measurements(blank))
+    np.testing.assert_allclose(alone.T_rect_obj, T_true, atol=1e-9)  # blank evidence alone says nothing: the pose stays
