@@ -98,7 +98,7 @@ class ServicePoses(PoseSource):
         self.reply_timeout_s = reply_timeout_s
         from maris_vision.service import protocol
         from maris_vision.service.client import PoseClient
-        from maris_vision.service.load import ServiceProcess, free_ports, write_config
+        from maris_vision.service.process import ServiceProcess, free_ports, write_config
 
         self._protocol = protocol
         self._tmp = tempfile.TemporaryDirectory(prefix="maris-grasp-service-")

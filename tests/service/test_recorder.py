@@ -9,7 +9,7 @@ from service_helpers import connect, stamped, start_service
 from maris_vision.errors import MarisError
 from maris_vision.rig import StereoRig
 from maris_vision.service import protocol
-from maris_vision.service.load import free_ports
+from maris_vision.service.process import free_ports
 from maris_vision.service.recorder import Recorder
 
 

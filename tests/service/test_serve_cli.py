@@ -14,7 +14,7 @@ from service_helpers import ALL_TOPICS, stamped
 from maris_vision.service import protocol
 from maris_vision.service.client import PoseClient
 from maris_vision.service.config import Ports
-from maris_vision.service.load import ServiceProcess, free_ports, write_config
+from maris_vision.service.process import ServiceProcess, free_ports, write_config
 
 START_TIMEOUT_S = 120
 

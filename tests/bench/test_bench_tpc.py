@@ -1,6 +1,6 @@
 """The `make bench` section of the controller renders and measures something plausible."""
 
-from maris_vision.control.bench import measure, tpc_solve_section
+from maris_vision.bench.tpc import measure, tpc_solve_section
 
 
 def test_tpc_section_is_markdown_with_figures():

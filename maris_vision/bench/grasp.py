@@ -1,20 +1,19 @@
-"""The closed loop's benchmark sections: randomised grasp trials with vision through the service, and with ground truth.
+"""`make bench` sections `grasp` and `grasp_truth`: randomised closed-loop grasp trials, vision through the service or ground truth.
 
 Both run `run_trials` as `maris grasp` does (seeded trials: object, pose in the workspace, water
 clear/coastal/turbid, lighting, currents up to 0.3 m/s), on one worker per core, and report the
-success rate, time to grasp and the safety counters; the TPC section times the grasp mission's
-solver on one core.
+success rate (overall and per water class), time to grasp, the safety counters (joint-limit
+violations, seabed collisions, roll/pitch during the approach) and the failures by reason.
 """
 
 from __future__ import annotations
 
-import datetime
 import os
 import tempfile
 from collections import Counter
 from pathlib import Path
 
-from maris_vision.control.bench import tpc_solve_section
+from maris_vision.bench.report import command, machine_description
 from maris_vision.sim.trials import run_trials
 
 GRASP_TRIALS = 100
@@ -22,6 +21,7 @@ GRASP_SEED = 2026
 
 
 def _table(summary: dict) -> list[str]:
+    """The figures of `run_trials`' summary as table rows, then the failures by reason."""
     records = summary["records"]
     t = summary["time_to_grasp_s"]
     by_water = Counter(r["spec"]["water"] for r in records)
@@ -47,7 +47,7 @@ def _s(value: float | None) -> str:
     return "-" if value is None else f"{value:.1f} s"
 
 
-def grasp_section(machine: str, pose_source: str, trials: int = GRASP_TRIALS, workers: int | None = None, out_dir: Path | None = None) -> str:
+def grasp_section(pose_source: str, trials: int = GRASP_TRIALS, workers: int | None = None, out_dir: Path | None = None) -> str:
     """`trials` randomised trials with poses from `pose_source` (service or truth); in `out_dir`/`pose_source`, resumed, if given."""
     workers = workers or max(1, (os.cpu_count() or 1))
     if out_dir is None:
@@ -55,22 +55,22 @@ def grasp_section(machine: str, pose_source: str, trials: int = GRASP_TRIALS, wo
             summary = run_trials(trials, GRASP_SEED, "random", Path(tmp), pose_source=pose_source, workers=workers)
     else:
         summary = run_trials(trials, GRASP_SEED, "random", Path(out_dir) / pose_source, pose_source=pose_source, workers=workers, resume=True)
+    return grasp_text(summary, pose_source, trials, workers, out_dir)
+
+
+def grasp_text(summary: dict, pose_source: str, trials: int, workers: int, out_dir: Path | None) -> str:
+    """The section's text from `run_trials`' summary, with the command that reproduces the run."""
     target = "95 % (MARIS pool trials: 70 %)" if pose_source == "service" else "98 %"
     title = "vision through the pose service" if pose_source == "service" else "ground-truth poses (the reference case)"
     kept = f" --grasp-dir {out_dir}" if out_dir is not None else ""
     resumed = f" --out {Path(out_dir) / pose_source} --resume" if out_dir is not None else ""
+    reproduce = (f"`maris bench --only grasp{'' if pose_source == 'service' else '_truth'}{kept}`; the same as "
+                 f"`maris grasp --trials {trials} --seed {GRASP_SEED} --water random --pose-source {pose_source} --workers {workers}{resumed}`")
     return "\n".join([
         f"## Closed-loop grasps, {title}",
         "",
-        f"Command: `make bench` (`maris bench --only grasp{'' if pose_source == 'service' else '_truth'}{kept}`; the same as "
-        f"`maris grasp --trials {trials} --seed {GRASP_SEED} --water random --pose-source {pose_source} --workers {workers}{resumed}`), "
-        f"{datetime.date.today().isoformat()}; {machine}. Target: success >= {target}, zero joint-limit violations and seabed "
+        f"{command(reproduce)}; {machine_description()}. Target: success >= {target}, zero joint-limit violations and seabed "
         "collisions, roll/pitch within 5 deg during the approach.",
         "",
         *_table(summary),
     ])
-
-
-def tpc_section(machine: str) -> str:
-    """The TPC solver's speed, with the command and the machine."""
-    return f"{tpc_solve_section().rstrip()}\n\nCommand: `make bench` (`maris bench --only tpc`), {datetime.date.today().isoformat()}; {machine}."

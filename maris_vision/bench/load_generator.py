@@ -1,95 +1,30 @@
-"""Driving a `maris serve` process under load and measuring it (the service benchmark and its CI soak).
+"""A load generator for a running `maris serve`: frames at a fixed rate from one client, several subscribers reading.
 
-`ServiceProcess` starts the real command and waits for its ready line; `run_load` sends frames at a
-fixed rate from one client while several subscribers read the poses, samples the service's
-resident memory, and returns the figures: latency from frame received to pose published (the
-service's own `total` in each pose), end to end (sent to received by a subscriber), drops on both
-sides, rejections and errors.
+`run_load` sends frames over real loopback sockets at a fixed rate while the subscribers read the
+poses, samples the service's resident memory, and returns what it measured (`LoadResult`): latency
+from frame received to pose published (the service's own `total` in each pose), end to end (sent
+to received by a subscriber), drops on both sides, rejections and errors. The service sections send
+the `demo` approach's frames (`demo_frames`) and tabulate each run as one row (`LOAD_TABLE_HEADER`,
+`load_table_row`).
 """
 
 from __future__ import annotations
 
-import os
-import signal
-import socket
-import subprocess
-import sys
 import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import msgspec
 import numpy as np
-import psutil
-import yaml
 
-from maris_vision.errors import MarisError
+from maris_vision.datasets.bop import BopStereoDataset
+from maris_vision.datasets.evaluate import live_frame, one_split
+from maris_vision.datasets.generator import generate
 from maris_vision.perception.frame import LiveFrame
 from maris_vision.service import protocol
 from maris_vision.service.client import ControlClient, FramePublisher, PoseSubscriber
 from maris_vision.service.config import Ports
-
-START_TIMEOUT_S = 180
-
-
-class ServiceProcess:
-    """`maris serve --config FILE` as a child process (SIGINT on close)."""
-
-    def __init__(self, config_path: str | Path, *args: str, threads: int | None = None):
-        """Start it and wait for the ready line; MarisError with its stderr if it does not come."""
-        env = os.environ | ({"OMP_NUM_THREADS": str(threads)} if threads else {})
-        command = [sys.executable, "-m", "maris_vision.cli", "serve", "--config", str(config_path), *args]
-        self.process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
-        self.stderr_lines: list[str] = []
-        threading.Thread(target=self._read_stderr, daemon=True).start()
-        line: list[str] = []
-        reader = threading.Thread(target=lambda: line.append(self.process.stdout.readline()), daemon=True)
-        reader.start()
-        reader.join(START_TIMEOUT_S)
-        if not line or not line[0].startswith("maris serve ready"):
-            self.process.kill()
-            raise MarisError(f"maris serve did not start: {''.join(self.stderr_lines[-20:])}")
-        self.psutil = psutil.Process(self.process.pid)
-
-    def _read_stderr(self) -> None:
-        for text in self.process.stderr:
-            self.stderr_lines.append(text)
-
-    def rss_bytes(self) -> int:
-        """The service's resident memory now."""
-        return self.psutil.memory_info().rss
-
-    def stop(self, sig: int = signal.SIGINT, timeout_s: float = 30.0) -> int:
-        """Signal it and wait; its exit code. One that does not stop dumps its threads' stacks, is killed, and is an error."""
-        if self.process.poll() is None:
-            self.process.send_signal(sig)
-        try:
-            return self.process.wait(timeout=timeout_s)
-        except subprocess.TimeoutExpired:
-            self.process.send_signal(signal.SIGUSR1)  # `maris serve` dumps every thread's stack (faulthandler)
-            time.sleep(1.0)
-            self.process.kill()
-            self.process.wait()
-            raise MarisError(f"maris serve did not stop within {timeout_s:.0f} s of signal {sig}; its last output: "
-                             f"{''.join(self.stderr_lines[-60:])}") from None  # fmt: skip
-
-
-def free_ports() -> Ports:
-    """Three TCP ports free on loopback now (for a service started next)."""
-    sockets = [socket.socket() for _ in range(3)]
-    for s in sockets:
-        s.bind(("127.0.0.1", 0))
-    numbers = [s.getsockname()[1] for s in sockets]
-    for s in sockets:
-        s.close()
-    return Ports(frames=numbers[0], poses=numbers[1], control=numbers[2])
-
-
-def write_config(path: Path, ports: Ports, **keys) -> Path:
-    """A service config file with these ports and other keys."""
-    path.write_text(yaml.safe_dump({"ports": msgspec.to_builtins(ports)} | keys))
-    return path
+from maris_vision.service.process import ServiceProcess
 
 
 @dataclass
@@ -186,3 +121,25 @@ def run_load(service: ServiceProcess, ports: Ports, frames: list[LiveFrame], rat
         end_to_end_ms=_percentiles([1e3 * (arrival - sent_at[seq]) for seq, arrival, _ in first if seq in sent_at]),
         rss_mib=rss,
     )  # fmt: skip
+
+
+def demo_frames(tmp: Path) -> tuple[list[LiveFrame], Path]:
+    """The demo dataset's frames (datasets/demo.yaml, rendered into `tmp`) as a live system receives them, and its rig file."""
+    generate("demo", tmp, workers=2)
+    dataset = BopStereoDataset(tmp, one_split(tmp))
+    frames = [live_frame(s) for scene in dataset.scenes() for s in dataset.frames(scene)]
+    return frames, tmp / "camera_rig.yaml"
+
+
+LOAD_TABLE_HEADER = (
+    "| rate | frames sent | processed | dropped (service + client) | rejected / errors | received -> published p50 / p99 (ms) "
+    "| sent -> received p50 / p99 (ms) | poses per subscriber | max RSS (MiB) |\n| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
+)
+
+
+def load_table_row(r: LoadResult) -> str:
+    """One run as a row under `LOAD_TABLE_HEADER`."""
+    lat, e2e = r.latency_ms, r.end_to_end_ms
+    return (f"| {r.rate_hz:.0f} Hz | {r.frames_sent} | {r.frames_processed} | {r.frames_dropped_by_service} + {r.frames_dropped_by_client} | "
+            f"{r.frames_rejected} / {r.errors} | {lat['p50']:.1f} / {lat['p99']:.1f} | {e2e['p50']:.1f} / {e2e['p99']:.1f} | "
+            f"{min(r.poses_received)}-{max(r.poses_received)} | {r.rss_max_mib:.0f} |")  # fmt: skip

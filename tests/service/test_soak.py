@@ -1,6 +1,7 @@
 """The short soak CI runs: a `maris serve` process at 10 Hz with three subscribers (the 30-minute one is `make bench`)."""
 
-from maris_vision.service.load import ServiceProcess, free_ports, run_load, write_config
+from maris_vision.bench.load_generator import run_load
+from maris_vision.service.process import ServiceProcess, free_ports, write_config
 
 
 def test_short_soak_at_10_hz_three_subscribers(tmp_path, smoke, smoke_frames):
