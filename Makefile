@@ -5,7 +5,7 @@ STAMP := $(VENV)/.installed
 export MUJOCO_GL ?= egl
 export PYOPENGL_PLATFORM ?= egl
 
-.PHONY: demo test test-all bench env clean
+.PHONY: demo test test-all lint bench env clean
 
 $(STAMP): pyproject.toml scripts/setup-env
 	bash scripts/setup-env
@@ -20,11 +20,16 @@ demo: $(STAMP)
 	$(VENV)/bin/maris grasp --default-scene --water coastal --seed 0 --video --out out/grasp
 	$(VENV)/bin/maris render --contact-sheet --out out/contact_sheet.png
 
-# CI's test run: everything but tests marked slow, on both cores.
-test: $(STAMP)
+# The code's style (ruff) and its layers (import-linter's contracts); both configured in pyproject.toml.
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/lint-imports
+
+# CI's test run: the lint, then everything but tests marked slow, on both cores.
+test: lint
 	$(PY) -m pytest -m "not slow" -n 2 -q
 
-test-all: $(STAMP)
+test-all: lint
 	$(PY) -m pytest -n 2 -q
 
 # Measured figures, written to docs/benchmarks.md with the command and the machine.
