@@ -2,14 +2,17 @@
 
 `time_calls` times a loop of calls two ways: calls per second over the whole loop (a rate target's
 meaning: whatever happens between the calls counts too) and the median of single calls (robust to
-the odd slow one). `reference_workload_ms` times a fixed mix of OpenCV, numpy and torch work on one
-thread: the machine's speed drifts, so speed figures from different runs compare only beside it.
+the odd slow one). `one_thread` limits torch and OpenCV to one thread, for figures on one core.
+`reference_workload_ms` times a fixed mix of OpenCV, numpy and torch work (run it under
+`one_thread`): the machine's speed drifts, so speed figures from different runs compare only
+beside it.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import cv2
@@ -34,6 +37,21 @@ def time_calls(fn: Callable[[int], object], n: int, first: int = 0) -> Timing:
         times[k] = time.perf_counter() - t0
     total = time.perf_counter() - start
     return Timing(calls_per_s=n / total, median_s=float(np.median(times)))
+
+
+@contextmanager
+def one_thread() -> Iterator[None]:
+    """torch and OpenCV limited to one thread inside the block; their thread counts restored after it."""
+    import torch
+
+    threads = torch.get_num_threads(), cv2.getNumThreads()
+    torch.set_num_threads(1)
+    cv2.setNumThreads(1)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(threads[0])
+        cv2.setNumThreads(threads[1])
 
 
 def reference_workload_ms(repeats: int = 101) -> float:

@@ -12,11 +12,10 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 from maris_vision.bench.report import command, machine_line
-from maris_vision.bench.timing import reference_workload_ms
+from maris_vision.bench.timing import one_thread, reference_workload_ms
 from maris_vision.datasets.bop import BopStereoDataset
 from maris_vision.datasets.evaluate import live_frame
 from maris_vision.perception.tracker import Tracker
@@ -24,18 +23,10 @@ from maris_vision.perception.tracker import Tracker
 
 def speed_section(dataset: Path, scenes: int = 4) -> str:
     """`Tracker.process` time on one core: median and p99 while tracking, initialisation, per stage."""
-    import torch
-
-    threads = torch.get_num_threads(), cv2.getNumThreads()
-    torch.set_num_threads(1)
-    cv2.setNumThreads(1)
-    try:
+    with one_thread():
         reference_before = reference_workload_ms()
         tracking, init, stages = _time_tracker(dataset, scenes)
         reference_after = reference_workload_ms()
-    finally:
-        torch.set_num_threads(threads[0])
-        cv2.setNumThreads(threads[1])
     return speed_text(scenes, tracking, init, stages, (reference_before, reference_after))
 
 

@@ -2,7 +2,10 @@
 
 import time
 
-from maris_vision.bench.timing import reference_workload_ms, time_calls
+import cv2
+import torch
+
+from maris_vision.bench.timing import one_thread, reference_workload_ms, time_calls
 
 
 def test_time_calls_calls_each_index_once_and_measures_the_calls():
@@ -19,3 +22,10 @@ def test_time_calls_calls_each_index_once_and_measures_the_calls():
 
 def test_the_reference_workload_takes_some_milliseconds():
     assert 0.0 < reference_workload_ms(repeats=3) < 1000.0
+
+
+def test_one_thread_limits_torch_and_opencv_inside_and_restores_them_after():
+    before = torch.get_num_threads(), cv2.getNumThreads()
+    with one_thread():
+        assert (torch.get_num_threads(), cv2.getNumThreads()) == (1, 1)
+    assert (torch.get_num_threads(), cv2.getNumThreads()) == before
