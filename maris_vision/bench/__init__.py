@@ -11,15 +11,15 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
-from maris_vision.bench import tpc
 from maris_vision.bench.arm_mask import arm_mask_section
 from maris_vision.bench.calibration import calibration_section
 from maris_vision.bench.dataset import dataset_sections
 from maris_vision.bench.grasp import GRASP_TRIALS, grasp_section
 from maris_vision.bench.rendering import rendering_section
-from maris_vision.bench.report import command, machine_description, write_section
+from maris_vision.bench.report import write_section
 from maris_vision.bench.service_load import service_section
 from maris_vision.bench.service_soak import service_soak_section
+from maris_vision.bench.tpc import tpc_section
 from maris_vision.errors import MarisError
 
 log = logging.getLogger(__name__)
@@ -52,8 +52,7 @@ def run(out: Path, frames: int = 40, only: tuple[str, ...] = SECTIONS, grasp_tri
     if "service_soak" in only:
         write_section(out, "service_soak", service_soak_section())
     if "tpc" in only:
-        tpc_text = tpc.tpc_solve_section().rstrip()
-        write_section(out, "tpc", f"{tpc_text}\n\n{command('`maris bench --only tpc`')}; {machine_description()}.")
+        write_section(out, "tpc", tpc_section())
     if "grasp_truth" in only:
         write_section(out, "grasp_truth", grasp_section("truth", grasp_trials, out_dir=grasp_dir))
     if "grasp" in only:

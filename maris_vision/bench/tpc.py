@@ -12,11 +12,11 @@ from __future__ import annotations
 import logging
 import os
 import platform
-import time
-from collections.abc import Callable
 
 import numpy as np
 
+from maris_vision.bench.report import command, machine_description
+from maris_vision.bench.timing import time_calls
 from maris_vision.control.mission import Mission, grasp_mission
 from maris_vision.control.system import ControlState, integrate
 from maris_vision.geometry import make_T, rotation_about_axis
@@ -44,17 +44,6 @@ def _typical(robot: UVMSModel) -> tuple[Mission, ControlState]:
     return mission, ControlState(robot, q, _PIPE, goal, 0.0, _DT)
 
 
-def _median_us(fn: Callable[[], object], n: int) -> tuple[float, float]:
-    times = np.empty(n)
-    start = time.perf_counter()
-    for i in range(n):
-        t0 = time.perf_counter()
-        fn()
-        times[i] = time.perf_counter() - t0
-    total = time.perf_counter() - start
-    return n / total, 1e6 * float(np.median(times))
-
-
 def measure(n: int = 3000) -> dict[str, float]:
     """Ticks per second and median µs of a full control tick, and of the solver alone."""
     robot = UVMSModel()
@@ -67,8 +56,10 @@ def measure(n: int = 3000) -> dict[str, float]:
     levels, _ = mission.levels(ControlState(robot, q, obj, goal, 0.0, _DT))
     for _ in range(200):  # warm-up
         tick()
-    tick_rate, tick_us = _median_us(tick, n)
-    solve_rate, solve_us = _median_us(lambda: mission.solver.solve(levels), n)
+    ticks = time_calls(lambda i: tick(), n)
+    solves = time_calls(lambda i: mission.solver.solve(levels), n)
+    tick_rate, tick_us = ticks.calls_per_s, 1e6 * ticks.median_s
+    solve_rate, solve_us = solves.calls_per_s, 1e6 * solves.median_s
     rows = [len(lv.activation) for lv in levels]
     active = [int(np.count_nonzero(lv.activation)) for lv in levels]
     return {"tick_per_s": tick_rate, "tick_us": tick_us, "solve_per_s": solve_rate, "solve_us": solve_us, "rows": rows, "active": active}
@@ -98,3 +89,8 @@ def tpc_solve_section(n: int = 3000) -> str:
             "",
         ]
     )
+
+
+def tpc_section(n: int = 3000) -> str:
+    """The section as the page prints it: `tpc_solve_section`, then the command, the date and the machine."""
+    return f"{tpc_solve_section(n).rstrip()}\n\n{command('`maris bench --only tpc`')}; {machine_description()}."

@@ -17,6 +17,7 @@ from maris_vision.bench.rendering import Throughput, rendering_text
 from maris_vision.bench.segnet import segnet_text
 from maris_vision.bench.service_load import service_text
 from maris_vision.bench.service_soak import service_soak_text
+from maris_vision.bench.tpc import tpc_section
 from maris_vision.bench.tracker_acceptance import VARIANTS, tracker_text
 from maris_vision.bench.tracker_speed import speed_text
 from maris_vision.datasets.spec import load_spec
@@ -111,3 +112,9 @@ def test_grasp_text_counts_successes_per_water_and_failures_by_reason():
     assert "--pose-source service --workers 2 --out out/g/service --resume`)" in text
     assert "| success, turbid | 0 / 1 |" in text and "| time to grasp, mean / p90 | 30.0 s / - |" in text and text.endswith("Failures: 1 x search")
     assert "`maris bench --only grasp_truth`" in grasp_text(summary, "truth", 2, 2, None)
+
+
+def test_tpc_section_ends_with_the_command_and_the_machine():
+    text = tpc_section(n=50)
+    assert text.startswith("## Task-priority control (one core)") and "\n\nCommand: `make bench` (`maris bench --only tpc`), " in text
+    assert text.endswith(" (software EGL when no GPU).")
