@@ -1,0 +1,31 @@
+"""The shared timing loop calls what it times once per index and reports a rate and a median; the reference workload runs."""
+
+import time
+
+import cv2
+import torch
+
+from maris_vision.bench.timing import one_thread, reference_workload_ms, time_calls
+
+
+def test_time_calls_calls_each_index_once_and_measures_the_calls():
+    seen = []
+
+    def call(i: int) -> None:
+        seen.append(i)
+        time.sleep(0.002)
+
+    timing = time_calls(call, 5, first=1)
+    assert seen == [1, 2, 3, 4, 5]
+    assert 0.002 <= timing.median_s < 0.1 and 0 < timing.calls_per_s <= 1 / 0.002
+
+
+def test_the_reference_workload_takes_some_milliseconds():
+    assert 0.0 < reference_workload_ms(repeats=3) < 1000.0
+
+
+def test_one_thread_limits_torch_and_opencv_inside_and_restores_them_after():
+    before = torch.get_num_threads(), cv2.getNumThreads()
+    with one_thread():
+        assert (torch.get_num_threads(), cv2.getNumThreads()) == (1, 1)
+    assert (torch.get_num_threads(), cv2.getNumThreads()) == before
