@@ -13,9 +13,10 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from maris_vision.render.placement import ObjectPlacement
 from maris_vision.render.stereo import SIDES, StereoFrame, StereoRenderer
 from maris_vision.render.water import WATER_CLASSES, load_water_class
-from maris_vision.render.world import ObjectPlacement, World, build_world, make_data, set_joint_angles
+from maris_vision.render.world import World, build_world, make_data, set_joint_angles
 
 log = logging.getLogger(__name__)
 
@@ -23,7 +24,7 @@ log = logging.getLogger(__name__)
 DEFAULT_ARM_POSTURE = {"j1": 0.0, "j2": 0.55, "j3": 0.0, "j4": 0.85, "j5": 0.0, "j6": 0.35, "j7": 0.0}
 DEFAULT_FINGERS = {f"finger_{f}_j1": 0.15 for f in "abc"} | {f"finger_{f}_j2": 0.35 for f in "abc"}
 # The default target lies across the view, 1.75 m ahead of the vehicle origin: (x, y, yaw) in the
-# vehicle's heading frame (world.ObjectPlacement.ahead).
+# vehicle's heading frame (placement.ObjectPlacement.ahead).
 DEFAULT_TARGET_XY_YAW = (1.75, 0.05, np.deg2rad(70.0))
 
 

@@ -26,10 +26,11 @@ from maris_vision.control.pose_filter import PoseFilter, PoseMeasurement
 from maris_vision.geometry import invert_T, make_T, perturbed_pose
 from maris_vision.objects import ObjectModel, load_object
 from maris_vision.perception.frame import LiveFrame
+from maris_vision.render.placement import ObjectPlacement
 from maris_vision.render.scene import DEFAULT_TARGET_XY_YAW
 from maris_vision.render.stereo import StereoRenderer
 from maris_vision.render.water import load_water_class
-from maris_vision.render.world import ObjectPlacement, World, build_world, make_data
+from maris_vision.render.world import World, build_world, make_data
 from maris_vision.rig import StereoRig, rig_from_model
 from maris_vision.robot import ARM_JOINTS, FINGER_JOINTS, UVMSModel
 from maris_vision.sim.dcl import DynamicControlLayer

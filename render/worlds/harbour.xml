@@ -1,6 +1,6 @@
 <!--
   Harbour floor: silty concrete apron beside a quay wall with mooring piles, littered with tyres,
-  concrete blocks, a chain, a rope and debris that maris_vision.render.world places from the seed
+  concrete blocks, a chain, a rope and debris that maris_vision.render.scenery places from the seed
   (world/generator "harbour").
   Frame: floor at z = 0, world origin 4 m from the quay wall (which runs along x at y = +4).
 -->
@@ -21,7 +21,7 @@
   </custom>
 
   <asset>
-    <!-- Grey-level textures from maris_vision.render.world (python -m maris_vision.render.world);
+    <!-- Grey-level textures from maris_vision.render.textures (python -m maris_vision.render.textures);
          the material colour tints them. Silt: one 2 m concrete slab with its joints. -->
     <texture name="silt" type="2d" file="textures/silt.png"/>
     <texture name="rock" type="2d" file="textures/rock.png"/>

@@ -1,6 +1,6 @@
 <!--
   Sandy seabed at depth: a 24 m x 24 m height field of seeded noise on a slope of a few degrees,
-  with rocks. maris_vision.render.world fills the height field and places the rocks from the seed
+  with rocks. maris_vision.render.scenery fills the height field and places the rocks from the seed
   (world/generator "seabed"); the file holds only what does not depend on the seed.
   Frame: world origin on the seabed (the generator makes the height zero there), z up.
 -->
@@ -21,7 +21,7 @@
   </custom>
 
   <asset>
-    <!-- Grey-level textures from maris_vision.render.world (python -m maris_vision.render.world);
+    <!-- Grey-level textures from maris_vision.render.textures (python -m maris_vision.render.textures);
          the material colour tints them. Sand: 1 m tile with ripples; rock: 0.5 m tile. -->
     <texture name="sand" type="2d" file="textures/sand.png"/>
     <texture name="rock" type="2d" file="textures/rock.png"/>

@@ -14,20 +14,11 @@ from maris_vision.errors import MarisError
 from maris_vision.geometry import invert_T, make_T, rotation_about_axis
 from maris_vision.objects import load_object
 from maris_vision.paths import UVMS_XML
+from maris_vision.render.geom_groups import FLOOR_GROUP
+from maris_vision.render.placement import PLACE_X_M, PLACE_Y_M, ObjectPlacement
 from maris_vision.render.scene import DEFAULT_TARGET_XY_YAW, build_default_world
-from maris_vision.render.world import (
-    FLOOR_GROUP,
-    KEEP_OUT_X_M,
-    KEEP_OUT_Y_M,
-    PLACE_X_M,
-    PLACE_Y_M,
-    TEXTURES_DIR,
-    ObjectPlacement,
-    build_world,
-    list_worlds,
-    make_data,
-    write_textures,
-)
+from maris_vision.render.scenery import KEEP_OUT_X_M, KEEP_OUT_Y_M
+from maris_vision.render.world import build_world, list_worlds, make_data
 
 WORLDS = ["pool", "seabed", "harbour"]
 TWO = ("pipe_orange", "can")
@@ -323,8 +314,3 @@ def test_world_generator_problems_name_the_file(tmp_path):
     with pytest.raises(MarisError, match="height-field") as err:
         build_world(flat)
     assert err.value.path == flat
-
-
-def test_world_textures_are_reproducible(tmp_path):
-    for path in write_textures(tmp_path):
-        assert path.read_bytes() == (TEXTURES_DIR / path.name).read_bytes(), path.name

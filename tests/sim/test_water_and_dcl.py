@@ -4,7 +4,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from maris_vision.render.world import ObjectPlacement, build_world, make_data
+from maris_vision.render.placement import ObjectPlacement
+from maris_vision.render.world import build_world, make_data
 from maris_vision.sim.dcl import DynamicControlLayer
 from maris_vision.sim.water_forces import Current, WaterForces
 
