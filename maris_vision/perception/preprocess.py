@@ -18,7 +18,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from maris_vision.render.optics import linear_to_srgb_u8, srgb_to_linear
+from maris_vision.colour import linear_to_srgb_u8, srgb_to_linear
 
 @dataclass(frozen=True)
 class PreprocessConfig:

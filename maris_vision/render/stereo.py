@@ -19,12 +19,16 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from maris_vision.colour import linear_to_srgb_u8, srgb_to_linear
 from maris_vision.errors import MarisError
 from maris_vision.geometry import invert_T, make_T, optical_from_mjcam, transform_points
-from maris_vision.render import optics
 from maris_vision.render.camera import CameraRenderer, CleanImages
 from maris_vision.render.lens import DistortionMaps
+from maris_vision.render.lights import SpotLight, SunRays, dynamic_light_state
+from maris_vision.render.marine_snow import SNOW_VOLUME_VEHICLE, MarineSnow, sample_marine_snow
+from maris_vision.render.sensor_noise import SensorNoise
 from maris_vision.render.water import WaterParams
+from maris_vision.render.water_imaging import WaterImaging
 from maris_vision.render.world import World
 from maris_vision.rig import SIDES, StereoRig, rig_from_model
 from maris_vision.robot import ARM_JOINTS, FINGER_JOINTS, UVMSModel
@@ -115,8 +119,8 @@ class StereoRenderer:
         self._vehicle_body = self._id(mujoco.mjtObj.mjOBJ_BODY, "vehicle")
         self._labels = geom_labels(self.model, world, self.robot)
         self._lens = {side: DistortionMaps.from_camera(self.rig.K(side), self.rig.D(side), width, height) for side in SIDES}
-        self._imaging = {side: optics.WaterImaging(self.rig.K(side), width, height) for side in SIDES}
-        self._sensor = optics.SensorNoise()
+        self._imaging = {side: WaterImaging(self.rig.K(side), width, height) for side in SIDES}
+        self._sensor = SensorNoise()
         # GL context and thread last: nothing above can fail after they exist.
         self._camera = CameraRenderer(self.model, width, height)
         self._camera_ids = {side: self._camera.camera_id(f"cam_{side}") for side in SIDES}
@@ -147,7 +151,7 @@ class StereoRenderer:
         T_world_vehicle = make_T(data.xmat[self._vehicle_body].reshape(3, 3), data.xpos[self._vehicle_body])
         snow = None
         if self.water is not None:
-            snow = optics.sample_marine_snow(rng, self.water, volume=self._snow_volume())
+            snow = sample_marine_snow(rng, self.water, volume=self._snow_volume())
         # Each camera's post-processing (numpy/cv2, which release the GIL) overlaps the next camera's
         # GL render; every camera gets its own child generator so the bytes do not depend on timing.
         cam_rngs = dict(zip(SIDES, rng.spawn(len(SIDES))))
@@ -178,9 +182,9 @@ class StereoRenderer:
         clean: CleanImages,
         T_world_cam: NDArray[np.float64],
         T_world_vehicle: NDArray[np.float64],
-        lights: list[optics.SpotLight],
+        lights: list[SpotLight],
         rng: np.random.Generator,
-        snow: optics.MarineSnow | None,
+        snow: MarineSnow | None,
         gain: float,
         time_s: float,
     ) -> CameraFrame:
@@ -193,21 +197,21 @@ class StereoRenderer:
             sun = None
             if self.lighting == "dynamic":
                 down_cam = T_cam_world[:3, :3] @ np.array([0.0, 0.0, -1.0])
-                sun = optics.SunRays(self.depth_below_surface_m, t=time_s, seed=self.seed, down_cam=tuple(down_cam))
+                sun = SunRays(self.depth_below_surface_m, t=time_s, seed=self.seed, down_cam=tuple(down_cam))
             rgb = self._imaging[side].apply(
                 clean.rgb, clean.depth, self.water, lights, rng, snow=snow_cam, light_gain=gain, sun=sun, noise=False
             )
         # Lens blur and resampling mix light, so they run in linear RGB; noise is added on the
         # sensor's pixels, after the lens; quantisation to 8-bit sRGB comes last.
         lens = self._lens[side]
-        light = optics.srgb_to_linear(rgb)
+        light = srgb_to_linear(rgb)
         if self.lens_psf_sigma_px > 0:
             light = cv2.GaussianBlur(light, (0, 0), self.lens_psf_sigma_px)
         light = lens.apply(light, "linear")
         if self.water is not None:
             light = self._sensor.apply(light, rng)
         return CameraFrame(
-            rgb=optics.linear_to_srgb_u8(light),
+            rgb=linear_to_srgb_u8(light),
             depth=lens.apply(clean.depth, "nearest"),
             labels=lens.apply(labels, "nearest"),
             T_world_cam=T_world_cam,
@@ -224,7 +228,7 @@ class StereoRenderer:
         A particle at range r shows with contrast exp(-beta_D r); past 5 / mean(beta_D) it is
         below 1 % and drawing it is wasted work (it matters in extreme water: ~30k particles).
         """
-        low, high = np.array(optics.SNOW_VOLUME_VEHICLE, dtype=float)
+        low, high = np.array(SNOW_VOLUME_VEHICLE, dtype=float)
         reach = 5.0 / float(np.mean(self.water.beta_D))
         camera = self.rig.T_vehicle_cam_left[:3, 3]
         return np.array([np.maximum(low, camera - reach), np.minimum(high, camera + reach)])
@@ -238,11 +242,11 @@ class StereoRenderer:
         cam = self._camera_ids[side]
         return optical_from_mjcam(make_T(data.cam_xmat[cam].reshape(3, 3), data.cam_xpos[cam]))
 
-    def _spotlight_in_camera(self, data: mujoco.MjData, light_id: int, T_cam_world: NDArray[np.float64]) -> optics.SpotLight:
+    def _spotlight_in_camera(self, data: mujoco.MjData, light_id: int, T_cam_world: NDArray[np.float64]) -> SpotLight:
         """A vehicle lamp as the water model's SpotLight, in a camera's optical frame."""
         position = transform_points(T_cam_world, data.light_xpos[light_id])[0]
         direction = T_cam_world[:3, :3] @ data.light_xdir[light_id]
-        return optics.SpotLight(
+        return SpotLight(
             position=position,
             direction=direction / np.linalg.norm(direction),
             cutoff_deg=float(self.model.light_cutoff[light_id]),
@@ -258,7 +262,7 @@ class StereoRenderer:
             return 1.0
         gains = []
         for k, i in enumerate(self._light_ids):
-            gain, dpos, ddir = optics.dynamic_light_state(self.seed * 1000 + k, float(data.time))
+            gain, dpos, ddir = dynamic_light_state(self.seed * 1000 + k, float(data.time))
             gains.append(gain)
             self.model.light_pos[i] = self._light_pos0[i] + dpos
             direction = self._light_dir0[i] + ddir
