@@ -2,7 +2,7 @@
 
 One `render` call returns, for the left and right camera, the raw RGB as the camera sees it (water
 image formation on the clean MuJoCo render, then lens distortion), planar depth in metres and an
-instance segmentation, all in the raw (distorted) image geometry, plus the robot state.
+instance segmentation, all in the raw (distorted) image geometry, plus a snapshot of the robot.
 
 Segmentation labels: 0 is the static world (floor, walls, clutter), k >= 1 is the k-th object of
 the world, and ROBOT_LABEL_BASE + i is the i-th body of the robot in `UVMSModel.link_names` order
@@ -38,8 +38,12 @@ LIGHTING_MODES = ("static", "dynamic")
 
 
 @dataclass
-class RobotState:
-    """What the robot reports at acquisition: vehicle pose, joint angles (arm then fingers), stamp."""
+class RobotSnapshot:
+    """The robot at the instant of rendering: the true vehicle pose, joint angles (arm then fingers), stamp.
+
+    Ground truth from the simulation, not a navigation estimate; the wire message the service
+    receives is `service.protocol.RobotState`.
+    """
 
     T_world_vehicle: NDArray[np.float64]
     joint_names: tuple[str, ...]
@@ -59,11 +63,11 @@ class CameraFrame:
 
 @dataclass
 class StereoFrame:
-    """Left and right camera frames rendered at the same instant, with the robot state."""
+    """Left and right camera frames rendered at the same instant, with the robot at that instant."""
 
     left: CameraFrame
     right: CameraFrame
-    robot: RobotState
+    robot: RobotSnapshot
     time_s: float
 
     def camera(self, side: str) -> CameraFrame:
@@ -168,7 +172,7 @@ class StereoRenderer:
         finally:
             wait(pending)  # no job may outlive this call, even when one failed
         left, right = (job.result() for job in pending)
-        robot = RobotState(
+        robot = RobotSnapshot(
             T_world_vehicle=T_world_vehicle,
             joint_names=ARM_JOINTS + FINGER_JOINTS,
             joint_angles=data.qpos[self._joint_qpos].copy(),
