@@ -41,7 +41,7 @@ def srgb_to_linear(srgb: ArrayLike) -> NDArray[np.float32]:
 
 def linear_to_srgb_u8(lin: NDArray[np.float32]) -> NDArray[np.uint8]:
     """Linear RGB to 8-bit sRGB through a lookup table (the pipeline's final quantisation)."""
-    # take(mode="clip") clips negative and large indices; with int32 indices it is 3x faster
-    # than fancy indexing with uint16.
+    # take(mode="clip") clips negative and large indices, and is faster than fancy indexing
+    # (docs/decisions.md: 8-bit sRGB encoding through `take` with int32 indices).
     idx = (np.asarray(lin, dtype=np.float32) * np.float32(_ENCODE_BINS)).astype(np.int32)
     return _ENCODE_U16.take(idx, mode="clip")

@@ -95,8 +95,9 @@ def lamp_path_transmission(lamps: Iterable[tuple[F32, F32]], r: F32, beta_D: NDA
     `lamps` yields each lamp's (irradiance, distance) at the points; d is the lamp-to-point
     distance averaged over lamps by irradiance, 0 where no lamp reaches (r = 0 gives the lamp path
     alone). Averaging the path instead of the transmissions is exact where one lamp dominates and
-    costs a third of the work; with two lamps lighting a point equally over paths that differ by
-    delta, it is low by a factor cosh(beta delta / 2): 1% for beta delta = 0.28.
+    cheaper; with two lamps lighting a point equally over paths that differ by delta, it is low by
+    a factor cosh(beta delta / 2): 1% for beta delta = 0.28 (docs/decisions.md: Lamp-path
+    transmission averages the path, not the transmissions).
     """
     weighted = np.zeros_like(r)
     total = np.full_like(r, np.float32(_UNLIT_EPS))

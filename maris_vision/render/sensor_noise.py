@@ -12,8 +12,9 @@ from numpy.typing import NDArray
 F32 = NDArray[np.float32]
 
 # Standard normal quantiles of 256 equiprobable bins, rescaled to unit variance: Gaussian noise
-# from random bytes through cv2.LUT costs a tenth of Generator.standard_normal on an image, and
-# after 8-bit output quantisation the discreteness (and the tails cut at 2.9 sigma) cannot be seen.
+# from random bytes through cv2.LUT is far cheaper than Generator.standard_normal, and after 8-bit
+# output quantisation the discreteness (and the tails cut at 2.9 sigma) cannot be seen
+# (docs/decisions.md: Gaussian sensor noise from random bytes through a lookup table).
 _NORMAL_U8 = scipy.special.ndtri((np.arange(256) + 0.5) / 256.0)
 _NORMAL_U8 = (_NORMAL_U8 / _NORMAL_U8.std()).astype(np.float32)
 

@@ -106,9 +106,10 @@ class StereoRenderer:
         msaa_samples: int = 0,
         lens_psf_sigma_px: float = 0.6,
     ):
-        """`msaa_samples` antialiases MuJoCo's colour pass (4 costs ~2x the GL time on a software
-        renderer); by default edges are softened by the lens point-spread function instead, a
-        Gaussian of `lens_psf_sigma_px`, as a real camera's optics do."""
+        """`msaa_samples` antialiases MuJoCo's colour pass, expensive on a software GL renderer; by
+        default edges are softened by the lens point-spread function instead, a Gaussian of
+        `lens_psf_sigma_px`, as a real camera's optics do (docs/decisions.md: Edges softened by the
+        lens PSF, not by MSAA)."""
         if lighting not in LIGHTING_MODES:
             raise ValueError(f"lighting must be one of {LIGHTING_MODES}, not {lighting!r}")
         self.world, self.water, self.seed, self.lighting = world, water, seed, lighting
@@ -230,7 +231,8 @@ class StereoRenderer:
         """The marine-snow box clipped to where particles can still be seen from the cameras.
 
         A particle at range r shows with contrast exp(-beta_D r); past 5 / mean(beta_D) it is
-        below 1 % and drawing it is wasted work (it matters in extreme water: ~30k particles).
+        below 1 % and drawing it is wasted work, most of all in murky water (docs/decisions.md:
+        Marine snow clipped to where it can be seen).
         """
         low, high = np.array(SNOW_VOLUME_VEHICLE, dtype=float)
         reach = 5.0 / float(np.mean(self.water.beta_D))

@@ -31,8 +31,8 @@ from maris_vision.render.water import WaterParams
 
 F32 = NDArray[np.float32]
 
-# Pointwise steps run on strips of this many rows: a strip's intermediates stay in the CPU cache,
-# which makes them ~3x faster than the same operations on whole 640x480 images.
+# Pointwise steps run on strips of this many rows: a strip's intermediates stay in the CPU cache
+# (docs/decisions.md: Water imaging runs on strips of rows).
 STRIP_ROWS = 48
 
 # Forward-scatter PSF: angular sigma at 1 m range; multiple small-angle scattering widens it as
@@ -117,8 +117,9 @@ def vignetting_map(K: ArrayLike, width: int, height: int, power: float = 4.0) ->
 class WaterImaging:
     """Water image formation for one camera: constant maps (ray-range scale, vignetting) computed once.
 
-    It also keeps its full-size work images between calls, as fresh ones cost page faults worth a
-    fifth of the frame time; so one instance must not run `apply` in two threads at once. Width
+    It also keeps its full-size work images between calls, as fresh ones cost page faults
+    (docs/decisions.md: WaterImaging keeps its work images between calls); so one instance must
+    not run `apply` in two threads at once. Width
     and height must be even (the pipeline works at half resolution for everything smooth).
 
     Light in the clean render that comes from none of the `lights` (MuJoCo's headlight, ambient
