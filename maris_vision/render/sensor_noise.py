@@ -28,10 +28,7 @@ class SensorNoise:
 
     def apply(self, I_lin: F32, rng: np.random.Generator) -> F32:
         """Add shot noise (variance I / full_well) and read noise to a non-negative linear image."""
-        return self.add_in_place(np.array(I_lin, dtype=np.float32), rng)
-
-    def add_in_place(self, I_lin: F32, rng: np.random.Generator) -> F32:
-        """`apply` in place on a float32 image (WaterImaging's own strip of rows)."""
+        I_lin = np.array(I_lin, dtype=np.float32)
         sigma = cv2.sqrt(cv2.addWeighted(I_lin, 1.0 / self.full_well, I_lin, 0.0, self.read_noise**2))
         normal = cv2.LUT(rng.integers(0, 256, size=I_lin.shape, dtype=np.uint8), _NORMAL_U8)
         return cv2.accumulateProduct(sigma, normal, I_lin)

@@ -204,7 +204,7 @@ class StereoRenderer:
                 down_cam = T_cam_world[:3, :3] @ np.array([0.0, 0.0, -1.0])
                 sun = SunRays(self.depth_below_surface_m, t=time_s, seed=self.seed, down_cam=tuple(down_cam))
             rgb = self._imaging[side].apply(
-                clean.rgb, clean.depth, self.water, lights, rng, snow=snow_cam, light_gain=gain, sun=sun, noise=False
+                clean.rgb, clean.depth, self.water, lights, snow=snow_cam, light_gain=gain, sun=sun
             )
         # Lens blur and resampling mix light, so they run in linear RGB; noise is added on the
         # sensor's pixels, after the lens; quantisation to 8-bit sRGB comes last.

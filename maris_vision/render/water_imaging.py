@@ -6,12 +6,13 @@ on its path from lamp to surface (`lights.lamp_path_transmission`); the revised 
 & Treibitz (CVPR 2018) attenuates the direct signal and adds backscatter, with sun shafts
 (`lights.SunRays`) brightening the veiling light near the surface; small-angle forward scatter
 blurs more with range; marine snow is drawn lit by the lamps (`marine_snow`); then cos^4
-vignetting, Poisson-Gaussian sensor noise (`sensor_noise`) and 8-bit sRGB quantisation (`colour`).
+vignetting and 8-bit sRGB quantisation (`colour`). Sensor noise belongs on the sensor's pixels,
+after the lens distortion: `StereoRenderer` adds it there (`sensor_noise`).
 Each step on its own, on whole images, is in tests/render/reference_optics.py, which the tests
 compare this fused path against.
 
 Speed: the per-pixel steps run on strips of rows whose intermediates stay in the CPU cache, with
-cv2 arithmetic (SIMD, no broadcasting) and lookup tables for the transfer curves and noise.
+cv2 arithmetic (SIMD, no broadcasting) and lookup tables for the transfer curves.
 """
 
 from __future__ import annotations
@@ -26,7 +27,6 @@ from maris_vision.colour import SRGB_DECODE_U8, linear_to_srgb_u8
 from maris_vision.geometry import ray_range_from_depth
 from maris_vision.render.lights import SpotLight, SunRays, lamp_path_transmission
 from maris_vision.render.marine_snow import composite_snow, snow_layer, snow_over
-from maris_vision.render.sensor_noise import SensorNoise
 from maris_vision.render.water import WaterParams
 
 F32 = NDArray[np.float32]
@@ -132,13 +132,12 @@ class WaterImaging:
         K: ArrayLike,
         width: int,
         height: int,
-        sensor: SensorNoise = SensorNoise(),
         vignetting_power: float = 4.0,
     ):
         if width % 2 or height % 2:
             raise ValueError(f"WaterImaging needs an even image size, got {width}x{height}")
         self.K = np.asarray(K, dtype=float).reshape(3, 3)
-        self.width, self.height, self.sensor = width, height, sensor
+        self.width, self.height = width, height
         self._ray_scale = ray_range_from_depth(np.ones((height, width), dtype=np.float32), self.K)
         self._ray_scale2 = self._ray_scale**2
         self._vignette = _expand3(vignetting_map(self.K, width, height, vignetting_power))
@@ -168,18 +167,15 @@ class WaterImaging:
         depth: NDArray[np.floating],
         params: WaterParams,
         lights: Sequence[SpotLight],
-        rng: np.random.Generator,
         snow: tuple[ArrayLike, ArrayLike] | None = None,
         light_gain: float = 1.0,
         sun: SunRays | None = None,
-        noise: bool = True,
     ) -> NDArray[np.uint8]:
         """The water-degraded 8-bit sRGB image of a clean render and its planar depth (inf: no surface).
 
         `lights` are the lamps lit in the render, in this camera's frame; `light_gain` scales the
         clean image (lamp flicker); `snow` is (points, sizes) in this camera's frame (a MarineSnow or
-        a plain pair); `sun` adds shafts; `noise=False` leaves the sensor noise for later (e.g.
-        `SensorNoise.apply` after the lens distortion). Every random draw comes from `rng`.
+        a plain pair); `sun` adds shafts.
         """
         self._check(clean_rgb, depth)
         veil_gain = None
@@ -200,8 +196,6 @@ class WaterImaging:
             if over is not None:
                 x = composite_snow(x, *(_upsample_rows(term, rows) for term in over))
             x = cv2.multiply(x, self._vignette[rows])
-            if noise:
-                x = self.sensor.add_in_place(x, rng)
             out[rows] = linear_to_srgb_u8(x)
         return out
 

@@ -35,7 +35,7 @@ def test_sun_rays_are_stronger_near_the_surface():
     imaging = WaterImaging(K, W, H)
 
     def render(sun: SunRays | None) -> np.ndarray:
-        return imaging.apply(clean, depth, params, LAMPS, np.random.default_rng(0), sun=sun, noise=False).astype(float)
+        return imaging.apply(clean, depth, params, LAMPS, sun=sun).astype(float)
 
     base = render(None)
     gain = [(render(SunRays(d, t=1.0)) - base).mean() for d in (1.0, 30.0)]

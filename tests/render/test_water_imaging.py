@@ -87,35 +87,36 @@ def test_pipeline_matches_the_physics_functions():
     clean, depth = scene()
     params = water_params("turbid", forward_scatter=0.0)
     imaging = WaterImaging(K, W, H, vignetting_power=0.0)
-    out = imaging.apply(clean, depth, params, LAMPS, np.random.default_rng(0), light_gain=0.8, noise=False)
+    out = imaging.apply(clean, depth, params, LAMPS, light_gain=0.8)
     J = srgb_to_linear(clean) * 0.8 * spot_path_transmission(points_from_depth(depth, K), LAMPS, params.beta_D)
     expected = linear_to_srgb_u8(attenuate(J, ray_range_from_depth(depth, K), params))
     assert np.abs(out.astype(int) - expected).max() <= 1
 
 
-def test_same_seed_same_bytes_and_different_seeds_differ():
+def test_same_inputs_same_bytes_other_snow_other_image():
     clean, depth = scene()
     params = water_params("turbid")
-    snow = sample_marine_snow(np.random.default_rng(5), params, [[-1.0, -1.0, 0.1], [1.0, 1.0, 3.0]])
+    volume = [[-1.0, -1.0, 0.1], [1.0, 1.0, 3.0]]
     imaging = WaterImaging(K, W, H)
 
-    def render(seed: int) -> np.ndarray:
-        rng = np.random.default_rng(seed)
-        return imaging.apply(clean, depth, params, LAMPS, rng, snow=snow, light_gain=1.1, sun=SunRays(3.0, t=0.5))
+    def render(imaging: WaterImaging, snow_seed: int) -> np.ndarray:
+        snow = sample_marine_snow(np.random.default_rng(snow_seed), params, volume)
+        return imaging.apply(clean, depth, params, LAMPS, snow=snow, light_gain=1.1, sun=SunRays(3.0, t=0.5))
 
-    first = render(11)
+    first = render(imaging, 5)
     assert first.dtype == np.uint8 and first.shape == (H, W, 3)
-    assert np.array_equal(first, render(11))
-    assert not np.array_equal(first, render(12))
+    assert np.array_equal(first, render(imaging, 5)), "the reused work images leave nothing behind"
+    assert np.array_equal(first, render(WaterImaging(K, W, H), 5))
+    assert not np.array_equal(first, render(imaging, 6))
 
 
 def test_changed_lamp_settings_are_not_stale():
     clean, depth = scene()
     params = water_params("turbid")
     imaging = WaterImaging(K, W, H)
-    first = imaging.apply(clean, depth, params, LAMPS, np.random.default_rng(0), noise=False)
+    first = imaging.apply(clean, depth, params, LAMPS)
     narrow = [SpotLight(lamp.position, lamp.direction, cutoff_deg=10.0, exponent=6.0) for lamp in LAMPS]
-    assert not np.array_equal(first, imaging.apply(clean, depth, params, narrow, np.random.default_rng(0), noise=False))
+    assert not np.array_equal(first, imaging.apply(clean, depth, params, narrow))
 
 
 def test_odd_image_size_is_refused():
