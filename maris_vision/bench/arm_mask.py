@@ -14,7 +14,8 @@ import numpy as np
 
 from maris_vision.bench.report import command, machine_line
 from maris_vision.bench.scene import default_scene
-from maris_vision.render.stereo import SIDES, StereoRenderer, arm_mask
+from maris_vision.render.stereo import StereoRenderer, arm_mask
+from maris_vision.rig import SIDES
 
 
 def arm_mask_section(repeats: int = 300) -> str:

@@ -21,8 +21,9 @@ import numpy as np
 from maris_vision.bench.report import command, machine_line
 from maris_vision.bench.scene import default_scene
 from maris_vision.bench.timing import time_calls
-from maris_vision.render.stereo import SIDES, StereoRenderer
+from maris_vision.render.stereo import StereoRenderer
 from maris_vision.render.water import WATER_CLASSES, load_water_class
+from maris_vision.rig import SIDES
 
 log = logging.getLogger(__name__)
 

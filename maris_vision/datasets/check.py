@@ -16,7 +16,7 @@ import numpy as np
 
 from maris_vision.datasets.bop import BopStereoDataset
 from maris_vision.errors import MarisError
-from maris_vision.render.stereo import SIDES
+from maris_vision.rig import SIDES
 
 DISTANCE_EDGES_M = (0.0, 0.5, 0.8, 1.2, 1.6, 2.0, 3.0)
 OCCLUSION_EDGES = (0.0, 0.05, 0.1, 0.2, 0.3, 0.5, 1.0)

@@ -34,10 +34,10 @@ from maris_vision.geometry import (
 from maris_vision.objects import load_object
 from maris_vision.render.geom_groups import OBJECT_GROUP
 from maris_vision.render.placement import ObjectPlacement
-from maris_vision.render.stereo import SIDES, StereoFrame, StereoRenderer, arm_mask
+from maris_vision.render.stereo import StereoFrame, StereoRenderer, arm_mask
 from maris_vision.render.water import load_water_class
 from maris_vision.render.world import World, build_world, make_data, set_joint_angles
-from maris_vision.rig import rig_from_model
+from maris_vision.rig import SIDES, rig_from_model
 from maris_vision.robot import ARM_JOINTS, STOWED_POSTURE, UVMSModel
 
 log = logging.getLogger(__name__)

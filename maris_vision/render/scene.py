@@ -14,9 +14,10 @@ import cv2
 import numpy as np
 
 from maris_vision.render.placement import ObjectPlacement
-from maris_vision.render.stereo import SIDES, StereoFrame, StereoRenderer
+from maris_vision.render.stereo import StereoFrame, StereoRenderer
 from maris_vision.render.water import WATER_CLASSES, load_water_class
 from maris_vision.render.world import World, build_world, make_data, set_joint_angles
+from maris_vision.rig import SIDES
 
 log = logging.getLogger(__name__)
 

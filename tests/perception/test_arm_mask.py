@@ -6,8 +6,9 @@ import pytest
 
 from maris_vision.perception.arm_mask import ArmMasker
 from maris_vision.render.scene import DEFAULT_ARM_POSTURE, DEFAULT_FINGERS, build_default_world
-from maris_vision.render.stereo import SIDES, StereoRenderer, arm_mask
+from maris_vision.render.stereo import StereoRenderer, arm_mask
 from maris_vision.render.world import make_data, set_joint_angles
+from maris_vision.rig import SIDES
 
 POSTURES = [
     DEFAULT_ARM_POSTURE | DEFAULT_FINGERS,

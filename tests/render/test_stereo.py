@@ -6,9 +6,10 @@ import pytest
 
 from maris_vision.geometry import invert_T, transform_points
 from maris_vision.render.scene import DEFAULT_ARM_POSTURE, DEFAULT_FINGERS, build_default_world
-from maris_vision.render.stereo import ROBOT_LABEL_BASE, SIDES, StereoRenderer, arm_mask, geom_labels
+from maris_vision.render.stereo import ROBOT_LABEL_BASE, StereoRenderer, arm_mask, geom_labels
 from maris_vision.render.water import load_water_class
 from maris_vision.render.world import make_data, set_joint_angles
+from maris_vision.rig import SIDES
 from maris_vision.robot import ARM_JOINTS
 
 
