@@ -46,14 +46,14 @@ class BoardSpec:
 
 
 @dataclass
-class Detection:
+class CornerDetection:
     """ChArUco corners seen in one image: ids and sub-pixel image points."""
 
     ids: NDArray[np.int32]
     image_points: NDArray[np.float32]  # (N, 2)
 
 
-def detect(board: BoardSpec, image_rgb: NDArray[np.uint8], min_corners: int = 8) -> Detection | None:
+def detect(board: BoardSpec, image_rgb: NDArray[np.uint8], min_corners: int = 8) -> CornerDetection | None:
     """Detect the board's inner corners; None where fewer than `min_corners` are found."""
     gray = cv2.cvtColor(image_rgb, cv2.COLOR_RGB2GRAY)
     # Water lowers contrast: equalise before the marker detector thresholds the image.
@@ -62,7 +62,7 @@ def detect(board: BoardSpec, image_rgb: NDArray[np.uint8], min_corners: int = 8)
     corners, ids, _, _ = detector.detectBoard(gray)
     if ids is None or len(ids) < min_corners:
         return None
-    return Detection(ids=ids.reshape(-1).astype(np.int32), image_points=corners.reshape(-1, 2).astype(np.float32))
+    return CornerDetection(ids=ids.reshape(-1).astype(np.int32), image_points=corners.reshape(-1, 2).astype(np.float32))
 
 
 def _object_points(board: BoardSpec, ids: NDArray[np.int32]) -> NDArray[np.float32]:
@@ -93,7 +93,7 @@ class StereoCalibration:
 
 
 def calibrate_camera(
-    board: BoardSpec, detections: list[Detection], size: tuple[int, int]
+    board: BoardSpec, detections: list[CornerDetection], size: tuple[int, int]
 ) -> CameraCalibration:
     """Intrinsics and 5-coefficient distortion from the views of one camera."""
     if len(detections) < 4:
@@ -106,9 +106,9 @@ def calibrate_camera(
 
 def calibrate_stereo(
     board: BoardSpec,
-    pairs: list[tuple[Detection, Detection]],
-    left_only: list[Detection],
-    right_only: list[Detection],
+    pairs: list[tuple[CornerDetection, CornerDetection]],
+    left_only: list[CornerDetection],
+    right_only: list[CornerDetection],
     size: tuple[int, int],
 ) -> StereoCalibration:
     """Calibrate both cameras (all their views) and the extrinsics (views both cameras saw)."""

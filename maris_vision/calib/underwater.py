@@ -19,7 +19,7 @@ import numpy as np
 from tqdm import tqdm
 
 from maris_vision.calib.board_model import add_board
-from maris_vision.calib.charuco import BoardSpec, Detection, StereoCalibration, calibrate_stereo, detect
+from maris_vision.calib.charuco import BoardSpec, CornerDetection, StereoCalibration, calibrate_stereo, detect
 from maris_vision.geometry import make_T, quat_wxyz_from_matrix, rotation_about_axis, rotation_angle
 from maris_vision.render.stereo import StereoRenderer
 from maris_vision.render.water import load_water_class
@@ -103,7 +103,7 @@ def place_board(world: World, data: mujoco.MjData, mocap: int, T_world_board: np
 
 def capture(
     water: str, views: int, seed: int, world_name: str, board: BoardSpec
-) -> tuple[list[tuple[Detection | None, Detection | None]], StereoRig, list[np.ndarray]]:
+) -> tuple[list[tuple[CornerDetection | None, CornerDetection | None]], StereoRig, list[np.ndarray]]:
     """Render the board at `views` poses underwater; returns the detections per view, the true rig, sample images."""
     rng = np.random.default_rng(seed)
     world, data, mocap = board_world(board, world_name, seed)
