@@ -3,8 +3,8 @@
 Measured on the grasp mission's full approach stack (five levels, every objective evaluated) at a
 typical configuration: 3 s into an approach of a pipe on the floor, when several inequality
 objectives are in their transition zones. One "solve" is a whole control tick as the simulation
-runs it: a fresh `ControlState` (forward kinematics and Jacobians), every objective, the unified
-algorithm and the velocity limits. The solver alone is timed too.
+runs it: the configuration's update (forward kinematics and Jacobians), every objective, the
+unified algorithm and the velocity limits. The solver alone is timed too.
 """
 
 from __future__ import annotations
@@ -17,8 +17,10 @@ from collections.abc import Callable
 
 import numpy as np
 
+from maris_vision.control.configuration import Configuration
 from maris_vision.control.mission import Mission, grasp_mission
-from maris_vision.control.system import ControlState, integrate
+from maris_vision.control.state import ControlState
+from maris_vision.control.system import integrate
 from maris_vision.geometry import make_T, rotation_about_axis
 from maris_vision.robot import UVMSModel
 
@@ -37,11 +39,13 @@ def _typical(robot: UVMSModel) -> tuple[Mission, ControlState]:
     y = -_PIPE[:3, 0]  # the half turn of the pipe nearer the hand's start orientation
     R_goal = np.column_stack([np.cross(y, [0.0, 0.0, -1.0]), y, [0.0, 0.0, -1.0]])
     goal = make_T(R_goal, _PIPE[:3, 3])
-    mission = grasp_mission(robot)
+    mission, configuration = grasp_mission(robot), Configuration(robot)
     for _ in range(int(3.0 / _DT)):
-        out = mission.step(ControlState(robot, q, _PIPE, goal, 0.0, _DT))
+        configuration.update(q)
+        out = mission.step(ControlState(configuration, _PIPE, goal, 0.0, _DT))
         q = integrate(robot, q, out.ydot, _DT)
-    return mission, ControlState(robot, q, _PIPE, goal, 0.0, _DT)
+    configuration.update(q)
+    return mission, ControlState(configuration, _PIPE, goal, 0.0, _DT)
 
 
 def _median_us(fn: Callable[[], object], n: int) -> tuple[float, float]:
@@ -59,12 +63,13 @@ def measure(n: int = 3000) -> dict[str, float]:
     """Ticks per second and median µs of a full control tick, and of the solver alone."""
     robot = UVMSModel()
     mission, s = _typical(robot)
-    q, obj, goal = s.q, s.T_world_obj, s.T_world_grasp_goal
+    configuration, q, obj, goal = s.configuration, s.configuration.q, s.T_world_obj, s.T_world_grasp_goal
 
     def tick() -> None:
-        mission.step(ControlState(robot, q, obj, goal, 0.0, _DT))
+        configuration.update(q)
+        mission.step(ControlState(configuration, obj, goal, 0.0, _DT))
 
-    levels, _ = mission.levels(ControlState(robot, q, obj, goal, 0.0, _DT))
+    levels, _ = mission.levels(s)
     for _ in range(200):  # warm-up
         tick()
     tick_rate, tick_us = _median_us(tick, n)

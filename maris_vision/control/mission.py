@@ -21,7 +21,8 @@ from numpy.typing import NDArray
 from maris_vision.control.action import Action, Gripper, unified_hierarchy
 from maris_vision.control.activation import ramp_scalar
 from maris_vision.control.objective import Objective
-from maris_vision.control.system import Y_DIM, ControlState, velocity_limits
+from maris_vision.control.state import ControlState
+from maris_vision.control.system import Y_DIM, velocity_limits
 from maris_vision.control.tasks import (
     ArmMotionMinimality,
     CameraCentering,

@@ -21,7 +21,8 @@ from maris_vision.control.activation import (
     inner_target,
     ramp_scalar,
 )
-from maris_vision.control.system import Y_DIM, ControlState
+from maris_vision.control.state import ControlState
+from maris_vision.control.system import Y_DIM
 
 
 @dataclass

@@ -1,7 +1,8 @@
 """The bundled grasp controller as the closed loop runs it: sensors in, the TPC mission's ẏ and gripper command out.
 
-Each control tick it builds the `ControlState` from what the robot knows (navigation pose, joint
-encoders, the pose filter's object estimate) and the grasp goal on the object, derives the
+Each control tick it updates its `Configuration` from what the robot knows (navigation pose, joint
+encoders), builds the `ControlState` with the pose filter's object estimate and the grasp goal on
+the object, derives the
 gripper's flags from the finger encoders, and steps the grasp mission.
 - The goal: the grasp frame's z points down and its y along the pipe's axis (the power grasp
   wraps a cylinder lying along the palm's y), of the two such frames the one nearer the hand now
@@ -23,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from maris_vision.control import ControlState, grasp_mission
+from maris_vision.control import Configuration, ControlState, grasp_mission
 from maris_vision.control.mission import ControlOutput
 from maris_vision.control.pose_filter import PoseFilter
 from maris_vision.control.system import Y_DIM
@@ -52,6 +53,7 @@ class GraspController:
         """The mission, the power-grasp plan for the object's diameter, and where the planner wants the axis."""
         self.robot, self.model = robot, model
         self.mission = grasp_mission(robot)
+        self.configuration = Configuration(robot)
         diameter = float(min(model.extents_m[:2]))
         self.plan = power_grasp_targets(diameter)
         robot.forward(robot.q_from_state(np.eye(4), {}))
@@ -75,12 +77,12 @@ class GraspController:
         fault = pose_filter.fault(t)
         if fault is not None and self.mission.action in ("approach", "search"):
             return ControlOutput(np.zeros(Y_DIM), self.mission.current.gripper, HOLD_STATION, {}, {"fault": fault})
-        q = self.robot.q_from_state(T_world_vehicle_nav, joint_angles)
+        self.configuration.update(self.robot.q_from_state(T_world_vehicle_nav, joint_angles))
         T_obj = None if pose_filter.lost(t) else pose_filter.T_world_obj
-        state = ControlState(self.robot, q, T_world_obj=T_obj, seabed_z=SEABED_Z, dt=dt)
-        T_grasp = state.T_world("grasp")
-        # Set after construction so the kinematics run once; the goal is built from the estimate the
-        # state has already checked (a non-finite one became None), so it is finite too.
+        state = ControlState(self.configuration, T_world_obj=T_obj, seabed_z=SEABED_Z, dt=dt)
+        T_grasp = self.configuration.T_world("grasp")
+        # The goal is built from the estimate the state has already checked (a non-finite one became
+        # None), so it is finite too.
         T_obj = state.T_world_obj
         goal = None if T_obj is None else self._goal(T_obj, T_grasp)
         flags = self._gripper_flags(t, joint_angles)

@@ -1,13 +1,16 @@
-"""ẏ layout, its conversion to Pinocchio's velocity, and frame Jacobians w.r.t. ẏ."""
+"""ẏ layout, its conversion to Pinocchio's velocity, and the configuration's frame Jacobians w.r.t. ẏ."""
 
 import numpy as np
 import pinocchio as pin
 
+from maris_vision.control.configuration import Configuration
+from maris_vision.control.state import ControlState
 from maris_vision.control.system import (
     ARM,
+    ARM_V,
     VEHICLE,
+    VEHICLE_V,
     Y_DIM,
-    ControlState,
     integrate,
     pin_v_from_ydot,
     velocity_limits,
@@ -21,8 +24,8 @@ def test_ydot_round_trip(robot):
     rng = np.random.default_rng(0)
     ydot = rng.normal(size=Y_DIM)
     v = pin_v_from_ydot(ydot, robot.model.nv)
-    assert v.shape == (robot.model.nv,) and np.all(v[13:] == 0.0)  # fingers are not in ẏ
-    assert np.array_equal(v[0:6], ydot[VEHICLE]) and np.array_equal(v[6:13], ydot[ARM])
+    assert v.shape == (robot.model.nv,) and np.all(v[ARM_V.stop :] == 0.0)  # fingers are not in ẏ
+    assert np.array_equal(v[VEHICLE_V], ydot[VEHICLE]) and np.array_equal(v[ARM_V], ydot[ARM])
     assert np.array_equal(ydot_from_pin_v(v), ydot)
 
 
@@ -38,8 +41,8 @@ def test_frame_jacobians_match_finite_differences(robot):
     for _ in range(5):
         q = robot.random_configuration(rng)
         ydot = rng.normal(size=Y_DIM)
-        s = ControlState(robot, q)
-        plus, minus = ControlState(robot, integrate(robot, q, ydot, h)), ControlState(robot, integrate(robot, q, ydot, -h))
+        s = Configuration(robot, q)
+        plus, minus = Configuration(robot, integrate(robot, q, ydot, h)), Configuration(robot, integrate(robot, q, ydot, -h))
         for f in FRAMES:
             J = s.jacobian(f)
             assert J.shape == (6, Y_DIM)
@@ -48,18 +51,21 @@ def test_frame_jacobians_match_finite_differences(robot):
             assert np.allclose(J @ ydot, np.concatenate([v_fd, w_fd]), atol=1e-6), f
 
 
-def test_states_do_not_share_stale_kinematics(robot):
+def test_an_update_replaces_the_kinematics(robot):
     rng = np.random.default_rng(2)
     q1, q2 = robot.random_configuration(rng), robot.random_configuration(rng)
-    s1 = ControlState(robot, q1)
-    s2 = ControlState(robot, q2)  # reuses the same Pinocchio data
-    J1 = s1.jacobian("ee")
-    assert np.allclose(J1, ControlState(robot, q1).jacobian("ee"))
-    assert not np.allclose(s2.jacobian("ee"), J1)
+    configuration = Configuration(robot, q1)
+    J1, T1 = configuration.jacobian("ee").copy(), configuration.T_world("ee").copy()
+    configuration.update(q2)
+    assert np.array_equal(configuration.q, q2)
+    assert np.array_equal(configuration.jacobian("ee"), Configuration(robot, q2).jacobian("ee"))
+    assert not np.allclose(configuration.jacobian("ee"), J1) and not np.allclose(configuration.T_world("ee"), T1)
+    configuration.update(q1)
+    assert np.array_equal(configuration.jacobian("ee"), J1) and np.array_equal(configuration.T_world("ee"), T1)
 
 
 def test_non_finite_estimates_count_as_missing(robot):
     bad = np.eye(4)
     bad[0, 3] = np.nan
-    s = ControlState(robot, robot.random_configuration(np.random.default_rng(4)), T_world_obj=bad, T_world_grasp_goal=bad)
+    s = ControlState(Configuration(robot, robot.random_configuration(np.random.default_rng(4))), T_world_obj=bad, T_world_grasp_goal=bad)
     assert s.T_world_obj is None and s.T_world_grasp_goal is None

@@ -4,7 +4,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from maris_vision.control.system import ARM, VEHICLE, Y_DIM, ControlState, integrate
+from maris_vision.control.configuration import Configuration
+from maris_vision.control.state import ControlState
+from maris_vision.control.system import ARM, VEHICLE, Y_DIM, integrate
 from maris_vision.control.tasks import (
     ArmMotionMinimality,
     CameraCentering,
@@ -28,8 +30,7 @@ def _states(robot, n=6, seed=0):
     out = []
     for _ in range(n):
         q = robot.random_configuration(rng)
-        s = ControlState(robot, q)
-        cam = s.T_world("cam_left")
+        cam = Configuration(robot, q).T_world("cam_left")
         p_obj = cam[:3, 3] - cam[:3, :3] @ np.array([0.3, 0.2, 1.0]) + rng.normal(scale=0.2, size=3)  # MuJoCo camera looks along −z
         T_obj = make_T(rotation_about_axis(rng.normal(size=3), rng.uniform(0, np.pi)), p_obj)
         T_goal = make_T(rotation_about_axis(rng.normal(size=3), rng.uniform(0, 2.5)), rng.normal(size=3))
@@ -55,7 +56,7 @@ def test_jacobian_matches_finite_difference(robot, make):
     for q, T_obj, T_goal, seabed in _states(robot):
 
         def state(q_, T_obj=T_obj, T_goal=T_goal, seabed=seabed):
-            return ControlState(robot, q_, T_world_obj=T_obj, T_world_grasp_goal=T_goal, seabed_z=seabed)
+            return ControlState(Configuration(robot, q_), T_world_obj=T_obj, T_world_grasp_goal=T_goal, seabed_z=seabed)
 
         t = objective.compute(state(q))
         assert t.J.shape == (objective.dim, Y_DIM) and t.x.shape == t.xdot_ref.shape == t.activation.shape == (objective.dim,)
@@ -70,13 +71,13 @@ def test_jacobian_matches_finite_difference(robot, make):
 def test_rate_objectives_select_their_velocities(robot):
     rng = np.random.default_rng(3)
     q = robot.random_configuration(rng)
-    s = ControlState(robot, q)
+    s = ControlState(Configuration(robot, q))
     ydot = rng.normal(size=Y_DIM)
     assert np.array_equal(VehicleMotionMinimality().compute(s).J @ ydot, ydot[VEHICLE])
     assert np.array_equal(ArmMotionMinimality().compute(s).J @ ydot, ydot[ARM])
     yaw = VehicleYawRate(0.1, hold_s=0.0).compute(s)
-    R0 = s.T_world("vehicle")[:3, :3]
-    R1 = ControlState(robot, integrate(robot, q, ydot, H)).T_world("vehicle")[:3, :3]
+    R0 = s.configuration.T_world("vehicle")[:3, :3]
+    R1 = Configuration(robot, integrate(robot, q, ydot, H)).T_world("vehicle")[:3, :3]
     assert np.isclose(yaw.J @ ydot, pin.log3(R1 @ R0.T)[2] / H, atol=1e-5) and yaw.xdot_ref[0] == 0.1
     assert all(o.is_rate for o in (VehicleMotionMinimality(), ArmMotionMinimality(), VehicleYawRate()))
 
@@ -92,7 +93,7 @@ def test_search_holds_then_sweeps_within_its_bounds():
 
 
 def test_objectives_without_an_estimate_are_inactive(robot):
-    s = ControlState(robot, robot.random_configuration(np.random.default_rng(0)))
+    s = ControlState(Configuration(robot, robot.random_configuration(np.random.default_rng(0))))
     for o in (CameraCentering(), CameraDistance(), EEApproach()):
         t = o.compute(s)
         assert np.all(t.activation == 0.0) and np.all(t.J == 0.0)
@@ -100,14 +101,14 @@ def test_objectives_without_an_estimate_are_inactive(robot):
 
 def test_reference_rates_point_back_into_the_valid_interval(robot):
     q = robot.q_from_state(np.eye(4), {"j2": 1.99, "j4": -2.49})
-    t = JointLimits(robot).compute(ControlState(robot, q))
+    t = JointLimits(robot).compute(ControlState(Configuration(robot, q)))
     assert t.activation[1] == 1.0 and t.xdot_ref[1] < 0 and t.activation[3] == 1.0 and t.xdot_ref[3] > 0
     assert np.all(t.activation[[0, 2, 4, 5, 6]] == 0.0) and np.all(t.xdot_ref[[0, 2, 4, 5, 6]] == 0.0)
     # Vehicle 0.5 m above the floor: camera height active, reference upward.
     q = robot.q_from_state(make_T(np.eye(3), [0.0, 0.0, 0.5]), {})
-    t = CameraHeight().compute(ControlState(robot, q, seabed_z=0.0))
+    t = CameraHeight().compute(ControlState(Configuration(robot, q), seabed_z=0.0))
     assert t.activation[0] == 1.0 and t.xdot_ref[0] > 0
     # Tilted 10 degrees: attitude active, reference toward level.
     q = robot.q_from_state(make_T(rotation_about_axis([1, 0, 0], np.deg2rad(10)), [0, 0, 2]), {})
-    t = HorizontalAttitude().compute(ControlState(robot, q))
+    t = HorizontalAttitude().compute(ControlState(Configuration(robot, q)))
     assert t.activation[0] == 1.0 and t.xdot_ref[0] < 0 and np.isclose(t.x[0], np.deg2rad(10))

@@ -4,8 +4,10 @@ import numpy as np
 import pytest
 
 from maris_vision.control.action import Action, unified_hierarchy
+from maris_vision.control.configuration import Configuration
 from maris_vision.control.mission import LIFT_HEIGHT, grasp_mission
-from maris_vision.control.system import ControlState, integrate
+from maris_vision.control.state import ControlState
+from maris_vision.control.system import ARM, VEHICLE_ANGULAR, integrate
 from maris_vision.control.tasks import EEApproach, JointLimits, VehicleMotionMinimality
 from maris_vision.errors import MarisError
 from maris_vision.geometry import make_T, rotation_about_axis, rotation_angle
@@ -33,17 +35,17 @@ def pipe_goal(T_obj, R_grasp_now):
 def start(robot, pipe_xy, pipe_yaw_deg, vehicle_z=1.3):
     q = robot.q_from_state(make_T(np.eye(3), [0.0, 0.0, vehicle_z]), DEFAULT_ARM_POSTURE)
     T_obj = make_T(rotation_about_axis([0, 0, 1], np.deg2rad(pipe_yaw_deg)), [*pipe_xy, PIPE_RADIUS])
-    T_goal = pipe_goal(T_obj, ControlState(robot, q).T_world("grasp")[:3, :3])
+    T_goal = pipe_goal(T_obj, Configuration(robot, q).T_world("grasp")[:3, :3])
     return q, T_obj, T_goal
 
 
 def run(robot, mission, q, T_obj, T_goal, seconds, flags=None, until=None):
     """Integrate the mission's ẏ; returns the final q and a log of (action, ẏ, q, tilt, gripper)."""
-    log = []
+    log, configuration = [], Configuration(robot)
     for _ in range(int(seconds / DT)):
-        s = ControlState(robot, q, T_world_obj=T_obj, T_world_grasp_goal=T_goal, seabed_z=0.0, dt=DT)
-        out = mission.step(s, flags)
-        log.append((out.action, out.ydot, q.copy(), np.arccos(np.clip(s.R_world_vehicle[2, 2], -1, 1)), out.gripper))
+        configuration.update(q)
+        out = mission.step(ControlState(configuration, T_world_obj=T_obj, T_world_grasp_goal=T_goal, seabed_z=0.0, dt=DT), flags)
+        log.append((out.action, out.ydot, q.copy(), np.arccos(np.clip(configuration.R_world_vehicle[2, 2], -1, 1)), out.gripper))
         q = integrate(robot, q, out.ydot, DT)
         if until is not None and out.action == until:
             break
@@ -61,12 +63,12 @@ def _check_safe(robot, log):
 @pytest.mark.parametrize("pipe_xy, yaw", [((2.6, 0.3), 70.0), ((2.5, -0.4), 20.0), ((2.8, 0.0), 90.0), ((2.4, 0.5), -45.0)])
 def test_approach_reaches_the_grasp_goal(robot, pipe_xy, yaw):
     q, T_obj, T_goal = start(robot, pipe_xy, yaw)
-    d0 = np.linalg.norm(ControlState(robot, q).T_world("grasp")[:3, 3] - T_goal[:3, 3])
+    d0 = np.linalg.norm(Configuration(robot, q).T_world("grasp")[:3, 3] - T_goal[:3, 3])
     assert 1.0 < d0 < 2.0  # starts ~1.5 m away
     mission = grasp_mission(robot)
     q, log = run(robot, mission, q, T_obj, T_goal, 60.0, until="grasp")
     assert log[-1][0] == "grasp", "goal never reached"
-    T = ControlState(robot, q).T_world("grasp")
+    T = Configuration(robot, q).T_world("grasp")
     assert np.linalg.norm(T[:3, 3] - T_goal[:3, 3]) < 0.03
     assert rotation_angle(T[:3, :3] @ T_goal[:3, :3].T) < np.deg2rad(5.0)
     _check_safe(robot, log)
@@ -81,8 +83,8 @@ def test_full_grasp_sequence_is_smooth(robot):
     assert actions == ["approach", "grasp", "lift", "hold", "done"]
     _check_safe(robot, log)
     # Lifted by LIFT_HEIGHT from where the grasp ended.
-    z_grasp_end = ControlState(robot, [e[2] for e in log if e[0] == "grasp"][-1]).T_world("grasp")[2, 3]
-    z_final = ControlState(robot, q).T_world("grasp")[2, 3]
+    z_grasp_end = Configuration(robot, [e[2] for e in log if e[0] == "grasp"][-1]).T_world("grasp")[2, 3]
+    z_final = Configuration(robot, q).T_world("grasp")[2, 3]
     assert abs(z_final - z_grasp_end - LIFT_HEIGHT) < 0.03
     # ẏ continuous: per-tick changes stay small (bounded accelerations), and smaller still at the
     # action changes, where objectives are ramped in and out.
@@ -99,10 +101,9 @@ def test_target_lost_searches_then_resumes(robot):
     q, _ = run(robot, mission, q, T_obj, T_goal, 2.0)
     q, log = run(robot, mission, q, None, None, 4.0)
     assert log[-1][0] == "search" and log[-1][4] == "open"
-    s = ControlState(robot, q)
     ydot = log[-1][1]
-    assert np.isclose((s.R_world_vehicle @ ydot[10:13])[2], 0.1, atol=0.02)  # turning to look for it
-    assert np.abs(ydot[:7]).max() < 0.02  # arm held
+    assert np.isclose((Configuration(robot, q).R_world_vehicle @ ydot[VEHICLE_ANGULAR])[2], 0.1, atol=0.02)  # turning to look for it
+    assert np.abs(ydot[ARM]).max() < 0.02  # arm held
     q, log = run(robot, mission, q, T_obj, T_goal, 1.0)
     assert log[-1][0] == "approach"
 

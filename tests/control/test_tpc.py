@@ -4,7 +4,9 @@ import numpy as np
 import pytest
 from scipy.linalg import null_space
 
-from maris_vision.control.system import Y_DIM, ControlState
+from maris_vision.control.configuration import Configuration
+from maris_vision.control.state import ControlState
+from maris_vision.control.system import Y_DIM
 from maris_vision.control.tasks import EEApproach, JointLimits, VehicleMotionMinimality
 from maris_vision.control.tpc import Level, TPCSettings, TPCSolver, scale_to_limits
 from maris_vision.geometry import make_T, rotation_about_axis
@@ -128,10 +130,10 @@ def _approach_state(robot, joint_angles):
     T_vehicle = make_T(np.eye(3), [0.0, 0.0, 1.2])
     # Goal orientation 0.4 rad from the hand's in the default posture: far from the half turn, where
     # the rotation-vector error (any such error) flips.
-    R_hand = ControlState(robot, robot.q_from_state(T_vehicle, DEFAULT_ARM_POSTURE)).T_world("grasp")[:3, :3]
+    R_hand = Configuration(robot, robot.q_from_state(T_vehicle, DEFAULT_ARM_POSTURE)).T_world("grasp")[:3, :3]
     goal = make_T(R_hand @ rotation_about_axis([1.0, 0.0, 0.0], 0.4), [1.8, 0.2, 0.1])
     q = robot.q_from_state(T_vehicle, joint_angles)
-    return ControlState(robot, q, T_world_obj=goal, T_world_grasp_goal=goal)
+    return ControlState(Configuration(robot, q), T_world_obj=goal, T_world_grasp_goal=goal)
 
 
 def test_inactive_inequality_does_not_disturb_lower_levels(robot):

@@ -10,7 +10,7 @@ import numpy as np
 
 from maris_vision.control.linalg import cross
 from maris_vision.control.objective import InequalityObjective, ObjectiveTerms
-from maris_vision.control.system import ControlState
+from maris_vision.control.state import ControlState
 
 _CAMERA = "cam_left"  # site of the MuJoCo camera: looks along its −z (the optical +z)
 
@@ -27,7 +27,7 @@ class CameraCentering(InequalityObjective):
         """x = angle (rad); J from the camera's linear and angular velocity, object static."""
         if state.T_world_obj is None:
             return ObjectiveTerms.inactive(1)
-        T_cam = state.T_world(_CAMERA)
+        T_cam = state.configuration.T_world(_CAMERA)
         axis = -T_cam[:3, 2]  # optical axis in the world
         d = state.T_world_obj[:3, 3] - T_cam[:3, 3]
         dist = float(np.linalg.norm(d))
@@ -35,7 +35,7 @@ class CameraCentering(InequalityObjective):
         cos = float(np.clip(axis @ u, -1.0, 1.0))
         angle = float(np.arccos(cos))
         sin = np.sqrt(max(1.0 - cos * cos, 0.0))
-        Jc = state.jacobian(_CAMERA)
+        Jc = state.configuration.jacobian(_CAMERA)
         if sin < 1e-9:
             # On the axis the angle's gradient is undefined; its activation is zero there anyway.
             return self.terms(np.array([angle]), np.zeros((1, Jc.shape[1])))

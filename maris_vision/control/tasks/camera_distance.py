@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from maris_vision.control.objective import InequalityObjective, ObjectiveTerms
-from maris_vision.control.system import ControlState
+from maris_vision.control.state import ControlState
 
 _CAMERA = "cam_left"
 
@@ -22,7 +22,7 @@ class CameraDistance(InequalityObjective):
         """x = |p_obj − p_cam|; ẋ = −uᵀ ṗ_cam for a static object."""
         if state.T_world_obj is None:
             return ObjectiveTerms.inactive(1)
-        d = state.T_world_obj[:3, 3] - state.T_world(_CAMERA)[:3, 3]
+        d = state.T_world_obj[:3, 3] - state.configuration.T_world(_CAMERA)[:3, 3]
         dist = float(np.linalg.norm(d))
-        J = -(d / dist) @ state.jacobian(_CAMERA)[:3]
+        J = -(d / dist) @ state.configuration.jacobian(_CAMERA)[:3]
         return self.terms(np.array([dist]), J[None, :])

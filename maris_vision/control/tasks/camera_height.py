@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from maris_vision.control.objective import InequalityObjective, ObjectiveTerms
-from maris_vision.control.system import ControlState
+from maris_vision.control.state import ControlState
 
 
 class CameraHeight(InequalityObjective):
@@ -23,5 +23,5 @@ class CameraHeight(InequalityObjective):
 
     def compute(self, state: ControlState) -> ObjectiveTerms:
         """x = altitude of the camera; J = the z row of its linear Jacobian."""
-        altitude = state.T_world(self.frame)[2, 3] - state.seabed_z
-        return self.terms(np.array([altitude]), state.jacobian(self.frame)[2:3])
+        altitude = state.configuration.T_world(self.frame)[2, 3] - state.seabed_z
+        return self.terms(np.array([altitude]), state.configuration.jacobian(self.frame)[2:3])

@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 
 from maris_vision.control.activation import equality
 from maris_vision.control.objective import Objective, ObjectiveTerms
-from maris_vision.control.system import ControlState
+from maris_vision.control.state import ControlState
 
 
 class EEApproach(Objective):
@@ -36,7 +36,7 @@ class EEApproach(Objective):
         T_goal = self.goal(state)
         if T_goal is None:
             return None
-        T = state.T_world(self.frame)
+        T = state.configuration.T_world(self.frame)
         return float(np.linalg.norm(T[:3, 3] - T_goal[:3, 3])), float(np.linalg.norm(pin.log3(T_goal[:3, :3] @ T[:3, :3].T)))
 
     def compute(self, state: ControlState) -> ObjectiveTerms:
@@ -44,10 +44,10 @@ class EEApproach(Objective):
         T_goal = self.goal(state)
         if T_goal is None:
             return ObjectiveTerms.inactive(6)
-        T = state.T_world(self.frame)
+        T = state.configuration.T_world(self.frame)
         R_err = T_goal[:3, :3] @ T[:3, :3].T
         x = np.concatenate([T[:3, 3] - T_goal[:3, 3], pin.log3(R_err)])
-        Jf = state.jacobian(self.frame)
+        Jf = state.configuration.jacobian(self.frame)
         J = np.vstack([Jf[:3], -pin.Jlog3(R_err) @ Jf[3:]])
         rate = -self.gain * x
         for part, limit in ((slice(0, 3), self.max_linear), (slice(3, 6), self.max_angular)):
@@ -67,7 +67,7 @@ class EEPoseHold(EEApproach):
 
     def on_enter(self, state: ControlState) -> None:
         """Latch the target: the current pose of `frame` plus the offset."""
-        self.target = state.T_world(self.frame).copy()
+        self.target = state.configuration.T_world(self.frame).copy()
         self.target[:3, 3] += self.offset_world
 
     def goal(self, state: ControlState) -> NDArray[np.float64] | None:

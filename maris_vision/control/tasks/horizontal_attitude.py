@@ -6,7 +6,8 @@ import numpy as np
 
 from maris_vision.control.linalg import cross
 from maris_vision.control.objective import InequalityObjective, ObjectiveTerms
-from maris_vision.control.system import VEHICLE_ANGULAR, Y_DIM, ControlState
+from maris_vision.control.state import ControlState
+from maris_vision.control.system import VEHICLE_ANGULAR, Y_DIM
 
 _E3 = np.array([0.0, 0.0, 1.0])
 
@@ -21,7 +22,7 @@ class HorizontalAttitude(InequalityObjective):
 
     def compute(self, state: ControlState) -> ObjectiveTerms:
         """x = tilt (rad); ẋ = −(z_v × e3)·ω_world / sin(tilt), ω_world = R ω_body."""
-        R = state.R_world_vehicle
+        R = state.configuration.R_world_vehicle
         z = R[:, 2]
         cos = float(np.clip(z[2], -1.0, 1.0))
         tilt = float(np.arccos(cos))

@@ -7,7 +7,8 @@ from numpy.typing import NDArray
 
 from maris_vision.control.activation import ramp
 from maris_vision.control.objective import InequalityObjective, ObjectiveTerms
-from maris_vision.control.system import ARM, Y_DIM, ControlState
+from maris_vision.control.state import ControlState
+from maris_vision.control.system import ARM, Y_DIM
 from maris_vision.robot import ARM_JOINTS, UVMSModel
 
 
@@ -27,7 +28,7 @@ class JointLimits(InequalityObjective):
 
     def compute(self, state: ControlState) -> ObjectiveTerms:
         """x = arm joint angles, J selects the arm rates."""
-        return self.terms(state.q_arm, self._J)
+        return self.terms(state.configuration.q_arm, self._J)
 
     def terms(self, x: NDArray[np.float64], J: NDArray[np.float64]) -> ObjectiveTerms:
         """Interval activation per joint; each joint's reference saturates on its own (they are independent)."""

@@ -15,7 +15,8 @@ from numpy.typing import NDArray
 
 from maris_vision.control.linalg import cross
 from maris_vision.control.objective import InequalityObjective, ObjectiveTerms
-from maris_vision.control.system import ARM, Y_DIM, ControlState
+from maris_vision.control.state import ControlState
+from maris_vision.control.system import ARM, Y_DIM
 
 _FRAME = "ee"
 
@@ -43,7 +44,7 @@ class Manipulability(InequalityObjective):
 
     def compute(self, state: ControlState) -> ObjectiveTerms:
         """x = μ; J = ∂μ/∂q_arm on the arm columns (vehicle motion does not change μ)."""
-        mu, grad = manipulability_and_gradient(state.jacobian(_FRAME)[:, ARM])
+        mu, grad = manipulability_and_gradient(state.configuration.jacobian(_FRAME)[:, ARM])
         J = np.zeros((1, Y_DIM))
         J[0, ARM] = grad
         return self.terms(np.array([mu]), J)

@@ -11,7 +11,8 @@ import numpy as np
 
 from maris_vision.control.activation import equality
 from maris_vision.control.objective import Objective, ObjectiveTerms
-from maris_vision.control.system import VEHICLE_ANGULAR, Y_DIM, ControlState
+from maris_vision.control.state import ControlState
+from maris_vision.control.system import VEHICLE_ANGULAR, Y_DIM
 
 
 class VehicleYawRate(Objective):
@@ -44,7 +45,7 @@ class VehicleYawRate(Objective):
     def compute(self, state: ControlState) -> ObjectiveTerms:
         """J maps body ω to world yaw rate; the reference is the constant search rate."""
         J = np.zeros((1, Y_DIM))
-        J[0, VEHICLE_ANGULAR] = state.R_world_vehicle[2]
+        J[0, VEHICLE_ANGULAR] = state.configuration.R_world_vehicle[2]
         rate = self.reference(self._elapsed)
         self._elapsed += state.dt
         return ObjectiveTerms(np.zeros(1), J, np.array([rate]), equality(1))
