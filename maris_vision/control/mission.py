@@ -57,7 +57,7 @@ class Arc:
 
 @dataclass
 class ControlOutput:
-    """One tick's command: ẏ (13), the gripper command, the current action, per-objective activations."""
+    """One tick's command: ẏ (Y_DIM), the gripper command, the current action, per-objective activations."""
 
     ydot: NDArray[np.float64]
     gripper: Gripper

@@ -1,7 +1,7 @@
 """The control objective: a variable x with its Jacobian w.r.t. ẏ, a reactive reference rate and an activation.
 
 Following the seed (Simetti & Casalino's task-priority framework), each objective gives, at every
-control tick, the current value x, the Jacobian J (m x 13, ẋ = J ẏ), a reference rate
+control tick, the current value x, the Jacobian J (m x Y_DIM, ẋ = J ẏ), a reference rate
 ẋ̄ = −γ (x − x*) saturated to a maximum rate, and per-row activations a ∈ [0, 1]. Inequality
 objectives take x* as the nearest point of their zero-activation zone; equality objectives are
 always active.
@@ -27,7 +27,7 @@ from maris_vision.control.system import Y_DIM
 
 @dataclass
 class ObjectiveTerms:
-    """One objective's contribution at a tick: x (m), J (m x 13), reference rate (m), activation (m)."""
+    """One objective's contribution at a tick: x (m), J (m x Y_DIM), reference rate (m), activation (m)."""
 
     x: NDArray[np.float64]
     J: NDArray[np.float64]

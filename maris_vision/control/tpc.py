@@ -41,7 +41,7 @@ from maris_vision.control.system import Y_DIM
 
 @dataclass
 class Level:
-    """One priority level, objectives stacked: J (m x 13), reference rates (m), activations (m)."""
+    """One priority level, objectives stacked: J (m x Y_DIM), reference rates (m), activations (m)."""
 
     J: NDArray[np.float64]
     xdot_ref: NDArray[np.float64]
@@ -73,7 +73,7 @@ _I = np.eye(Y_DIM)
 def regularised_pinv(
     X: NDArray[np.float64], a: NDArray[np.float64], Q: NDArray[np.float64] | None, settings: TPCSettings, scale: float = 1.0
 ) -> NDArray[np.float64]:
-    """X^{#A,Q} (13 x m) of Simetti & Casalino; Q = None means Q = I (no task regularisation).
+    """X^{#A,Q} (Y_DIM x m) of Simetti & Casalino; Q = None means Q = I (no task regularisation).
 
     `scale` (the squared size of the unprojected rows) sets the rank cut-off when regularisation is
     off: once Q has used up the freedom, X = J Q is round-off, which must not be inverted.

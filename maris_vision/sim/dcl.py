@@ -1,7 +1,7 @@
 """The dynamic control layer: velocity controllers that make the simulated UVMS follow the TPC's ẏ.
 
-The kinematic layer (TPC) outputs ẏ = [q̇ arm (7); v vehicle linear (body); ω vehicle angular
-(body)] at 20-50 Hz; this layer runs at >= 200 Hz and turns it into actuator commands:
+The kinematic layer (TPC) outputs ẏ (control/system.py: arm joint rates; vehicle linear and angular
+velocity, body frame) at 20-50 Hz; this layer runs at >= 200 Hz and turns it into actuator commands:
 - vehicle: PI on body-frame velocity, scaled by the rigid-body mass and inertia, plus the net
   weight (gravity minus buoyancy) as feed-forward, allocated to the eight thrusters;
 - arm: per joint PI on velocity plus MuJoCo's bias forces (gravity, Coriolis) as feed-forward,
@@ -18,11 +18,10 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from maris_vision.control.system import ARM, VEHICLE, Y_DIM
 from maris_vision.robot import ARM_JOINTS
 from maris_vision.sim.thrusters import ThrusterAllocation
 from maris_vision.sim.water_forces import WaterForces
-
-Y_DIM = 13
 
 
 @dataclass(frozen=True)
@@ -133,10 +132,10 @@ class DynamicControlLayer:
         self.gripper = GripperServos(model)
 
     def update(self, model: mujoco.MjModel, data: mujoco.MjData, ydot: NDArray[np.float64], dt: float) -> None:
-        """Follow ẏ = [q̇ arm (7); v (3); ω (3)]."""
+        """Follow ẏ: the arm's part by the arm's loops, the vehicle's twist by the thrusters."""
         ydot = np.asarray(ydot, float)
         if ydot.shape != (Y_DIM,) or not np.all(np.isfinite(ydot)):
             raise ValueError(f"ẏ must be {Y_DIM} finite values, got {ydot}")
-        self.arm.update(data, ydot[:7], dt)
-        self.vehicle.update(model, data, ydot[7:], dt)
+        self.arm.update(data, ydot[ARM], dt)
+        self.vehicle.update(model, data, ydot[VEHICLE], dt)
 

@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from maris_vision.control.pose_filter import PoseFilter, PoseMeasurement
+from maris_vision.control.system import Y_DIM
 from maris_vision.geometry import invert_T, make_T, perturbed_pose
 from maris_vision.objects import ObjectModel, load_object
 from maris_vision.perception.frame import LiveFrame
@@ -226,7 +227,7 @@ class GraspTrial:
         writer = TrialVideo(self, video) if video is not None else None
         z_rest = float(self.T_world_obj_true()[2, 3])
         pending: list[tuple[float, PoseMeasurement]] = []
-        ydot, gripper, output = np.zeros(13), "open", None
+        ydot, gripper, output = np.zeros(Y_DIM), "open", None
         lifted_since, frame_index, approach = None, 0, True
         try:
             for k in range(round(spec.time_limit_s / m.opt.timestep)):

@@ -68,7 +68,7 @@ def test_service_that_stops_answering_is_reported_unavailable():
     try:
         source.process.stop()
         image = np.zeros((480, 640, 3), np.uint8)
-        frame = LiveFrame({"left": image, "right": image}, 1, ARM_JOINTS, np.zeros(7), np.eye(4))
+        frame = LiveFrame({"left": image, "right": image}, 1, ARM_JOINTS, np.zeros(len(ARM_JOINTS)), np.eye(4))
         answer = source.answer(frame, np.eye(4))
     finally:
         source.close()

@@ -4,6 +4,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from maris_vision.control.system import VEHICLE_LINEAR, Y_DIM
 from maris_vision.render.world import ObjectPlacement, build_world, make_data
 from maris_vision.sim.dcl import DynamicControlLayer
 from maris_vision.sim.water_forces import Current, WaterForces
@@ -14,7 +15,7 @@ def world():
     return build_world("pool", objects=[ObjectPlacement("pipe_orange", ahead=(1.8, 0.0, 0.5))], seed=0)
 
 
-def _run(world, seconds, current=None, ydot_at=lambda t: np.zeros(13), control=True, tilt=None):
+def _run(world, seconds, current=None, ydot_at=lambda t: np.zeros(Y_DIM), control=True, tilt=None):
     m, d = world.model, make_data(world)
     if tilt is not None:  # pitch the vehicle by `tilt` rad about its y axis
         a = m.jnt_qposadr[m.joint("vehicle_root").id] + 3
@@ -46,8 +47,8 @@ def test_station_keeping_against_a_current(world):
 
 
 def test_vehicle_follows_a_velocity_step(world):
-    ydot = np.zeros(13)
-    ydot[7] = 0.2
+    ydot = np.zeros(Y_DIM)
+    ydot[VEHICLE_LINEAR] = [0.2, 0.0, 0.0]  # surge
     drift, _, velocity = _run(world, 6.0, ydot_at=lambda t: ydot)
     assert abs(velocity[0] - 0.2) < 0.02 and drift[0] > 0.8
 
@@ -56,4 +57,4 @@ def test_dcl_refuses_non_finite_references(world):
     m, d = world.model, make_data(world)
     dcl = DynamicControlLayer(m, WaterForces(m, world.robot_xml))
     with pytest.raises(ValueError, match="finite"):
-        dcl.update(m, d, np.full(13, np.nan), 0.004)
+        dcl.update(m, d, np.full(Y_DIM, np.nan), 0.004)

@@ -9,7 +9,5 @@ from maris_vision.control.system import ARM
 class ArmMotionMinimality(MotionMinimality):
     """x = the arm part of ẏ, J selects it, ẋ̄ = 0."""
 
-    dim = 7
-
     def __init__(self, name: str = "arm_motion_minimality") -> None:
         super().__init__(name, ARM)

@@ -13,7 +13,5 @@ from maris_vision.control.system import VEHICLE
 class VehicleMotionMinimality(MotionMinimality):
     """x = the vehicle part of ẏ, J selects it, ẋ̄ = 0."""
 
-    dim = 6
-
     def __init__(self, name: str = "vehicle_motion_minimality") -> None:
         super().__init__(name, VEHICLE)
