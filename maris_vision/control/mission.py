@@ -135,7 +135,7 @@ class Mission:
             self._progress[name] = min(p + step, 1.0) if name in active else max(p - step, 0.0)
 
     def levels(self, state: ControlState) -> tuple[list[Level], dict[str, float]]:
-        """The hierarchy's levels at this state, with transition ramps folded into the activations."""
+        """The hierarchy's levels at this state, with transition ramps folded into the activations (changes nothing)."""
         assert self._progress is not None
         levels, activations = [], {}
         for level in self.hierarchy:
@@ -156,7 +156,7 @@ class Mission:
         return levels, activations
 
     def step(self, state: ControlState, flags: Flags | None = None, dt: float | None = None) -> ControlOutput:
-        """One control tick: decide the action, ramp transitions, solve the priorities for ẏ."""
+        """One control tick: decide the action, ramp transitions, solve the priorities for ẏ, advance the objectives."""
         dt = state.dt if dt is None else dt
         if self._progress is None:
             for o in self.current.objectives:
@@ -169,6 +169,10 @@ class Mission:
         if not np.all(np.isfinite(ydot)):
             log.warning("non-finite ẏ in action %s: holding still", self.action)
             ydot = np.zeros(Y_DIM)
+        for level in self.hierarchy:
+            for o in level:
+                if self._progress[o.name] > 0.0:  # the objectives `levels` computed
+                    o.on_tick(state)
         self.time_in_action += dt
         return ControlOutput(scale_to_limits(ydot, self.limits), self.current.gripper, self.action, activations, merged)
 

@@ -60,6 +60,13 @@ class Objective(ABC):
     def on_enter(self, state: ControlState) -> None:
         """Hook called when an action that uses this objective becomes current (e.g. to latch a target)."""
 
+    def on_tick(self, state: ControlState) -> None:
+        """Hook called once at the end of every tick that computed this objective (e.g. to advance a clock).
+
+        `compute` is a pure function of the state, so evaluating the objectives changes nothing; what
+        an objective keeps from tick to tick advances here.
+        """
+
     @property
     def is_rate(self) -> bool:
         """True for objectives whose x is a velocity (x = J ẏ), not a function of the configuration."""

@@ -108,6 +108,20 @@ def test_target_lost_searches_then_resumes(robot):
     assert log[-1][0] == "approach"
 
 
+def test_evaluating_the_mission_does_not_advance_the_search(robot):
+    """`levels` is pure: only `step` moves the search pattern on, so a bench or a plot may evaluate the mission freely."""
+    q, T_obj, T_goal = start(robot, (2.6, 0.3), 70.0)
+    missions = grasp_mission(robot, search_yaw_rate=0.1), grasp_mission(robot, search_yaw_rate=0.1)
+    for mission in missions:
+        q_end, _ = run(robot, mission, q, T_obj, T_goal, 1.0)
+        run(robot, mission, q_end, None, None, 2.5)  # in search, 0.5 s short of the end of its hold
+    configuration = Configuration(robot, q_end)
+    state = ControlState(configuration, seabed_z=0.0, dt=DT)
+    for _ in range(40):  # two seconds' worth of evaluations
+        missions[0].levels(state)
+    assert missions[0].step(state).ydot.tobytes() == missions[1].step(state).ydot.tobytes()
+
+
 def test_grasp_failure_retreats_and_retries(robot):
     q, T_obj, T_goal = start(robot, (2.6, 0.3), 70.0)
     mission = grasp_mission(robot)

@@ -28,6 +28,10 @@ class VehicleYawRate(Objective):
         """Restart the pattern: hold, then sweep."""
         self._elapsed = 0.0
 
+    def on_tick(self, state: ControlState) -> None:
+        """The pattern's clock: the sum of the ticks' dt since `on_enter`, over every tick that computed the objective."""
+        self._elapsed += state.dt
+
     def reference(self, elapsed_s: float) -> float:
         """The yaw rate `elapsed_s` into the search: zero while holding, then a triangle sweep of ±`sweep_rad`."""
         t = elapsed_s - self.hold_s
@@ -43,9 +47,7 @@ class VehicleYawRate(Objective):
         return True
 
     def compute(self, state: ControlState) -> ObjectiveTerms:
-        """J maps body ω to world yaw rate; the reference is the constant search rate."""
+        """J maps body ω to world yaw rate; the reference is the search pattern's rate at its clock."""
         J = np.zeros((1, Y_DIM))
         J[0, VEHICLE_ANGULAR] = state.configuration.R_world_vehicle[2]
-        rate = self.reference(self._elapsed)
-        self._elapsed += state.dt
-        return ObjectiveTerms(np.zeros(1), J, np.array([rate]), equality(1))
+        return ObjectiveTerms(np.zeros(1), J, np.array([self.reference(self._elapsed)]), equality(1))
