@@ -14,10 +14,12 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from maris_vision.control.linalg import clip
+
 
 def ramp(u: ArrayLike) -> NDArray[np.float64]:
     """Cosine ramp: 0 for u <= 0, 1 for u >= 1, (1 - cos(pi u)) / 2 in between (C1)."""
-    u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
+    u = clip(np.asarray(u, dtype=float), 0.0, 1.0)
     return 0.5 * (1.0 - np.cos(np.pi * u))
 
 

@@ -4,7 +4,9 @@ Measured on the grasp mission's full approach stack (five levels, every objectiv
 typical configuration: 3 s into an approach of a pipe on the floor, when several inequality
 objectives are in their transition zones. One "solve" is a whole control tick as the simulation
 runs it: the configuration's update (forward kinematics and Jacobians), every objective, the
-unified algorithm and the velocity limits. The solver alone is timed too.
+unified algorithm and the velocity limits. The solver alone is timed too, and the project's
+reference workload before and after, so that figures from different machines (or from one machine
+at different loads) can be compared.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from maris_vision.bench_tracker import reference_workload_ms
 from maris_vision.control.configuration import Configuration
 from maris_vision.control.mission import Mission, grasp_mission
 from maris_vision.control.state import ControlState
@@ -79,13 +82,32 @@ def measure(n: int = 3000) -> dict[str, float]:
     return {"tick_per_s": tick_rate, "tick_us": tick_us, "solve_per_s": solve_rate, "solve_us": solve_us, "rows": rows, "active": active}
 
 
+def _reference_one_thread_ms() -> float:
+    """`reference_workload_ms` with torch and OpenCV limited to one thread, as the tracker's speed section runs it."""
+    import cv2
+    import torch
+
+    threads = torch.get_num_threads(), cv2.getNumThreads()
+    torch.set_num_threads(1)
+    cv2.setNumThreads(1)
+    try:
+        return reference_workload_ms()
+    finally:
+        torch.set_num_threads(threads[0])
+        cv2.setNumThreads(threads[1])
+
+
 def tpc_solve_section(n: int = 3000) -> str:
-    """Markdown: TPC solves per second on one core for the grasp mission's stack, median µs per solve."""
+    """Markdown: TPC solves per second on one core for the grasp mission's stack, median µs per solve, beside the reference workload."""
     threads = os.environ.get("OMP_NUM_THREADS", "unset")
     machine = f"{platform.processor() or platform.machine()}, Python {platform.python_version()}, OMP_NUM_THREADS={threads}"
+    reference_before = _reference_one_thread_ms()
     m = measure(n)
+    reference_after = _reference_one_thread_ms()
     verdict = "meets" if m["tick_per_s"] >= TARGET_SOLVES_PER_S else "misses"
-    log.info("TPC: %.0f ticks/s, %.0f µs median per tick", m["tick_per_s"], m["tick_us"])
+    # Median against median: how many full ticks run in the time of one reference workload (higher is faster code).
+    ticks_per_reference = 1e3 * 0.5 * (reference_before + reference_after) / m["tick_us"]
+    log.info("TPC: %.0f ticks/s, %.0f µs median per tick, %.1f ticks per reference workload", m["tick_per_s"], m["tick_us"], ticks_per_reference)
     return "\n".join(
         [
             "## Task-priority control (one core)",
@@ -98,6 +120,11 @@ def tpc_solve_section(n: int = 3000) -> str:
             "| --- | ---: | ---: |",
             f"| full tick (kinematics, objectives, TPC, limits) | {m['tick_per_s']:.0f} | {m['tick_us']:.0f} |",
             f"| TPC solver alone | {m['solve_per_s']:.0f} | {m['solve_us']:.0f} |",
+            "",
+            "This machine's speed at the time: the reference workload (`reference_workload_ms`, a fixed one-thread OpenCV",
+            f"blur, numpy exp/log and torch convolution) took {reference_before:.2f} ms before and {reference_after:.2f} ms after the timing;",
+            f"full ticks per reference workload (its median time over the tick's): **{ticks_per_reference:.1f}**. Solves/s count",
+            "every tick's wall time, other processes' included; the medians are less sensitive to them.",
             "",
             f"Target ≥ {TARGET_SOLVES_PER_S:.0f} solves/s for the full tick: {verdict} it ({n} ticks; {machine}).",
             "",

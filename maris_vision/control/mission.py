@@ -87,6 +87,7 @@ class Mission:
             raise MarisError(f"unknown initial action {initial!r}")
         self.arcs, self.initial, self.transition_time = arcs, initial, transition_time
         self.hierarchy: list[list[Objective]] = unified_hierarchy(actions)
+        self._objectives = {o.name: o for level in self.hierarchy for o in level}
         self.derive_flags = derive_flags
         self.solver = TPCSolver(settings)
         self.limits = velocity_limits(robot)
@@ -105,11 +106,10 @@ class Mission:
 
     def objective(self, name: str) -> Objective:
         """An objective of the hierarchy by name."""
-        for level in self.hierarchy:
-            for o in level:
-                if o.name == name:
-                    return o
-        raise MarisError(f"mission has no objective {name!r}")
+        try:
+            return self._objectives[name]
+        except KeyError:
+            raise MarisError(f"mission has no objective {name!r}") from None
 
     def _switch(self, target: str, state: ControlState, flag: str) -> None:
         old = {o.name for o in self.current.objectives}
@@ -146,13 +146,15 @@ class Mission:
                     activations[o.name] = 0.0  # not computed: a zero-activation row contributes exactly nothing
                     continue
                 t = o.compute(state)
-                a = t.activation * ramp_scalar(p)
+                a = t.activation if p >= 1.0 else t.activation * ramp_scalar(p)  # fully on: a * 1.0 is a
                 activations[o.name] = float(a.max(initial=0.0))
                 Js.append(t.J)
                 rates.append(t.xdot_ref)
                 acts.append(a)
-            if Js:
-                levels.append(Level(np.vstack(Js), np.concatenate(rates), np.concatenate(acts)))
+            if len(Js) == 1:  # the solver only reads a level: one objective's arrays serve as they are
+                levels.append(Level(Js[0], rates[0], acts[0]))
+            elif Js:
+                levels.append(Level(np.concatenate(Js), np.concatenate(rates), np.concatenate(acts)))
         return levels, activations
 
     def step(self, state: ControlState, flags: Flags | None = None, dt: float | None = None) -> ControlOutput:
@@ -166,7 +168,7 @@ class Mission:
         self._advance_ramps(dt)
         levels, activations = self.levels(state)
         ydot = self.solver.solve(levels)
-        if not np.all(np.isfinite(ydot)):
+        if not np.isfinite(ydot).all():
             log.warning("non-finite ẏ in action %s: holding still", self.action)
             ydot = np.zeros(Y_DIM)
         for level in self.hierarchy:

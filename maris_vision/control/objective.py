@@ -79,10 +79,11 @@ class InequalityObjective(Objective):
     def __init__(self, name: str, lower: float, upper: float, band: float, gain: float, max_rate: float) -> None:
         self.name, self.lower, self.upper, self.band = name, lower, upper, band
         self.gain, self.max_rate = gain, max_rate
+        self._scalar_bounds = np.ndim(lower) == 0
 
     def terms(self, x: NDArray[np.float64], J: NDArray[np.float64]) -> ObjectiveTerms:
         """Complete x and J with the inner-target reference rate and the interval activation."""
-        if x.shape == (1,) and np.ndim(self.lower) == 0:
+        if self._scalar_bounds and x.shape == (1,):
             return self._scalar_terms(float(x[0]), J)
         x_star = inner_target(x, self.lower, self.upper, self.band)
         return ObjectiveTerms(

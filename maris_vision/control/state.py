@@ -30,6 +30,6 @@ class ControlState:
         # Never drive on bad data: a non-finite estimate counts as no estimate (the mission then searches).
         for name in ("T_world_obj", "T_world_grasp_goal"):
             T = getattr(self, name)
-            if T is not None and not np.all(np.isfinite(T)):
+            if T is not None and not np.isfinite(T).all():
                 log.warning("non-finite %s ignored", name)
                 setattr(self, name, None)

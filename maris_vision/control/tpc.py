@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from maris_vision.control.linalg import sym_eig
+from maris_vision.control.linalg import clip, sym_eig
 from maris_vision.control.system import Y_DIM
 
 
@@ -78,7 +78,8 @@ def regularised_pinv(
     `scale` (the squared size of the unprojected rows) sets the rank cut-off when regularisation is
     off: once Q has used up the freedom, X = J Q is round-off, which must not be inverted.
     """
-    AX = X * a[:, None]
+    a_rows = a[:, None]
+    AX = X * a_rows
     M = X.T @ AX
     if Q is not None and settings.eta > 0.0:
         IQ = _I - Q
@@ -86,12 +87,12 @@ def regularised_pinv(
     s, U = sym_eig(M)
     if settings.reg_threshold > 0.0:
         # s + p(s), p(s) = reg_max (1 − ramp(s / threshold)): a C1 bell that vanishes beyond the threshold
-        u = np.clip(s * (1.0 / settings.reg_threshold), 0.0, 1.0)
+        u = clip(s * (1.0 / settings.reg_threshold), 0.0, 1.0)
         inv = 1.0 / (np.maximum(s, 0.0) + (0.5 * settings.reg_max) * (1.0 + np.cos(np.pi * u)))
     else:
         cutoff = settings.rank_tol * max(scale, 1e-300)
         inv = np.where(s > cutoff, 1.0 / np.where(s > cutoff, s, 1.0), 0.0)
-    return (U * inv) @ (U.T @ (AX * a[:, None]).T)
+    return (U * inv) @ (U.T @ (AX * a_rows).T)
 
 
 class TPCSolver:
@@ -124,5 +125,5 @@ class TPCSolver:
 
 def scale_to_limits(ydot: NDArray[np.float64], limits: NDArray[np.float64]) -> NDArray[np.float64]:
     """ẏ scaled down uniformly so every component is within its limit (keeps direction and priorities)."""
-    ratio = float(np.max(np.abs(ydot) / limits))
+    ratio = float((np.abs(ydot) / limits).max())
     return ydot / ratio if ratio > 1.0 else ydot

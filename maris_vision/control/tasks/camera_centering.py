@@ -6,9 +6,11 @@ estimate (the rig's baseline, 0.12 m, is small against the working range, so one
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from maris_vision.control.linalg import cross
+from maris_vision.control.linalg import clip_scalar, cross, norm
 from maris_vision.control.objective import InequalityObjective, ObjectiveTerms
 from maris_vision.control.state import ControlState
 
@@ -30,11 +32,11 @@ class CameraCentering(InequalityObjective):
         T_cam = state.configuration.T_world(_CAMERA)
         axis = -T_cam[:3, 2]  # optical axis in the world
         d = state.T_world_obj[:3, 3] - T_cam[:3, 3]
-        dist = float(np.linalg.norm(d))
+        dist = norm(d)
         u = d / dist
-        cos = float(np.clip(axis @ u, -1.0, 1.0))
+        cos = clip_scalar(float(axis @ u), -1.0, 1.0)
         angle = float(np.arccos(cos))
-        sin = np.sqrt(max(1.0 - cos * cos, 0.0))
+        sin = math.sqrt(max(1.0 - cos * cos, 0.0))
         Jc = state.configuration.jacobian(_CAMERA)
         if sin < 1e-9:
             # On the axis the angle's gradient is undefined; its activation is zero there anyway.

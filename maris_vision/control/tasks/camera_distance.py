@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from maris_vision.control.linalg import norm
 from maris_vision.control.objective import InequalityObjective, ObjectiveTerms
 from maris_vision.control.state import ControlState
 
@@ -23,6 +24,6 @@ class CameraDistance(InequalityObjective):
         if state.T_world_obj is None:
             return ObjectiveTerms.inactive(1)
         d = state.T_world_obj[:3, 3] - state.configuration.T_world(_CAMERA)[:3, 3]
-        dist = float(np.linalg.norm(d))
+        dist = norm(d)
         J = -(d / dist) @ state.configuration.jacobian(_CAMERA)[:3]
         return self.terms(np.array([dist]), J[None, :])

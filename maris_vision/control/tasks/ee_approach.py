@@ -12,6 +12,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from maris_vision.control.activation import equality
+from maris_vision.control.linalg import norm
 from maris_vision.control.objective import Objective, ObjectiveTerms
 from maris_vision.control.state import ControlState
 
@@ -37,7 +38,7 @@ class EEApproach(Objective):
         if T_goal is None:
             return None
         T = state.configuration.T_world(self.frame)
-        return float(np.linalg.norm(T[:3, 3] - T_goal[:3, 3])), float(np.linalg.norm(pin.log3(T_goal[:3, :3] @ T[:3, :3].T)))
+        return norm(T[:3, 3] - T_goal[:3, 3]), norm(pin.log3(T_goal[:3, :3] @ T[:3, :3].T))
 
     def compute(self, state: ControlState) -> ObjectiveTerms:
         """x = pose error, J = [J_lin; −Jlog3 J_ang], ẋ̄ = −γ x with linear and angular parts saturated apart."""
@@ -48,12 +49,12 @@ class EEApproach(Objective):
         R_err = T_goal[:3, :3] @ T[:3, :3].T
         x = np.concatenate([T[:3, 3] - T_goal[:3, 3], pin.log3(R_err)])
         Jf = state.configuration.jacobian(self.frame)
-        J = np.vstack([Jf[:3], -pin.Jlog3(R_err) @ Jf[3:]])
+        J = np.concatenate([Jf[:3], -pin.Jlog3(R_err) @ Jf[3:]])
         rate = -self.gain * x
         for part, limit in ((slice(0, 3), self.max_linear), (slice(3, 6), self.max_angular)):
-            norm = float(np.linalg.norm(rate[part]))
-            if norm > limit:
-                rate[part] *= limit / norm
+            size = norm(rate[part])
+            if size > limit:
+                rate[part] *= limit / size
         return ObjectiveTerms(x, J, rate, equality(6))
 
 

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from maris_vision.control.linalg import cross
+from maris_vision.control.linalg import clip_scalar, cross
 from maris_vision.control.objective import InequalityObjective, ObjectiveTerms
 from maris_vision.control.state import ControlState
 from maris_vision.control.system import VEHICLE_ANGULAR, Y_DIM
@@ -24,10 +26,10 @@ class HorizontalAttitude(InequalityObjective):
         """x = tilt (rad); ẋ = −(z_v × e3)·ω_world / sin(tilt), ω_world = R ω_body."""
         R = state.configuration.R_world_vehicle
         z = R[:, 2]
-        cos = float(np.clip(z[2], -1.0, 1.0))
+        cos = clip_scalar(float(z[2]), -1.0, 1.0)
         tilt = float(np.arccos(cos))
         J = np.zeros((1, Y_DIM))
-        sin = np.sqrt(max(1.0 - cos * cos, 0.0))
+        sin = math.sqrt(max(1.0 - cos * cos, 0.0))
         if sin > 1e-9:  # level: the gradient is undefined and the activation zero
             J[0, VEHICLE_ANGULAR] = -(cross(z, _E3) @ R) / sin
         return self.terms(np.array([tilt]), J)

@@ -6,6 +6,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from maris_vision.control.activation import ramp
+from maris_vision.control.linalg import clip
 from maris_vision.control.objective import InequalityObjective, ObjectiveTerms
 from maris_vision.control.state import ControlState
 from maris_vision.control.system import ARM, Y_DIM
@@ -33,5 +34,5 @@ class JointLimits(InequalityObjective):
     def terms(self, x: NDArray[np.float64], J: NDArray[np.float64]) -> ObjectiveTerms:
         """Interval activation per joint; each joint's reference saturates on its own (they are independent)."""
         a = ramp(np.maximum(x - self.upper, self.lower - x) / self.band + 1.0)
-        x_star = np.clip(x, self._inner_lo, self._inner_hi)
-        return ObjectiveTerms(x, J, np.clip(self.gain * (x_star - x), -self.max_rate, self.max_rate), a)
+        x_star = clip(x, self._inner_lo, self._inner_hi)
+        return ObjectiveTerms(x, J, clip(self.gain * (x_star - x), -self.max_rate, self.max_rate), a)

@@ -10,6 +10,8 @@ C_j = l_j × B_lin,j + z_j × B_ang,j and D_j = B_lin,j × z_j.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -24,7 +26,7 @@ _FRAME = "ee"
 def manipulability_and_gradient(J_arm: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
     """μ and ∂μ/∂q_arm from the 6x7 world-aligned arm Jacobian (revolute joints)."""
     M = J_arm @ J_arm.T
-    mu = float(np.sqrt(max(np.linalg.det(M), 0.0)))
+    mu = math.sqrt(max(float(np.linalg.det(M)), 0.0))
     B = np.linalg.solve(M, J_arm)
     L, Z, BL, BA = J_arm[:3].T, J_arm[3:].T, B[:3].T, B[3:].T  # (7, 3) each
     C = cross(L, BL) + cross(Z, BA)
