@@ -13,11 +13,16 @@ Gripper = Literal["open", "close"]
 
 @dataclass
 class Action:
-    """Priority levels (highest first) of objectives; `gripper` is commanded while the action runs."""
+    """Priority levels (highest first) of objectives; `gripper` is commanded while the action runs.
+
+    `aim_above_goal_m`: how far above the grasp goal (world z) the objectives aim while the action
+    runs (the approach aims above the goal, so the open hand then descends onto it).
+    """
 
     name: str
     levels: list[list[Objective]]
     gripper: Gripper = "open"
+    aim_above_goal_m: float = 0.0
 
     def __post_init__(self) -> None:
         names = [o.name for o in self.objectives]

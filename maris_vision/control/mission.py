@@ -1,25 +1,29 @@
 """A mission: a graph of actions with decision arcs on the action-state flags, and smooth transitions.
 
-Every tick the mission takes the flags (goal_reached, target_lost, grasped, grasp_failed, lifted,
-held, ...: the caller's, over the ones it derives itself), follows the first arc of the current
-action whose flag has the arc's value, and solves the unified hierarchy of all actions' objectives.
-Objectives of the current action have a transition activation ramping to 1 over `transition_time`,
-the others ramp to 0 (Simetti & Casalino's action transitions), so ẏ stays continuous when the
-action changes. `grasp_mission()` builds the seed's grasp: approach, grasp, lift, hold, with search
-when the target is lost and retreat-and-retry when a grasp fails.
+Every tick the mission takes the flags (above_goal, goal_reached, target_lost, grasped,
+grasp_failed, lifted, held, ...: the caller's, over the ones it derives itself), follows the first
+arc of the current action whose flag has the arc's value, and solves the unified hierarchy of all
+actions' objectives. Objectives of the current action have a transition activation ramping to 1
+over `transition_time`, the others ramp to 0 (Simetti & Casalino's action transitions), so ẏ stays
+continuous when the action changes. An action may aim its objectives above the grasp goal
+(`Action.aim_above_goal_m`): the flags are derived with the current action's aim, and the solve
+uses it too, except on the tick the action changes, which aims at the goal itself. `grasp_mission()`
+builds the seed's grasp: approach (above the goal), descend, grasp, lift, hold, with search when the
+target is lost and retreat-and-retry when a grasp fails.
 """
 
 from __future__ import annotations
 
 import logging
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from maris_vision.control.action import Action, Gripper, unified_hierarchy
 from maris_vision.control.activation import ramp_scalar
+from maris_vision.control.linalg import norm
 from maris_vision.control.objective import Objective
 from maris_vision.control.state import ControlState
 from maris_vision.control.system import Y_DIM, velocity_limits
@@ -38,6 +42,7 @@ from maris_vision.control.tasks import (
 )
 from maris_vision.control.tpc import Level, TPCSettings, TPCSolver, scale_to_limits
 from maris_vision.errors import MarisError
+from maris_vision.geometry import rotation_angle
 from maris_vision.robot import UVMSModel
 
 log = logging.getLogger(__name__)
@@ -119,6 +124,15 @@ class Mission:
             if o.name not in old:
                 o.on_enter(state)
 
+    def _aimed(self, state: ControlState) -> ControlState:
+        """The state as the current action's objectives see it: the grasp goal raised by the action's aim."""
+        height = self.current.aim_above_goal_m
+        if height == 0.0 or state.T_world_grasp_goal is None:
+            return state
+        goal = state.T_world_grasp_goal.copy()
+        goal[2, 3] += height
+        return replace(state, T_world_grasp_goal=goal)
+
     def _decide(self, state: ControlState, flags: Flags) -> None:
         for arc in self.arcs:
             if arc.source == self.action and flags.get(arc.flag, False) == arc.value:
@@ -163,10 +177,16 @@ class Mission:
         if self._progress is None:
             for o in self.current.objectives:
                 o.on_enter(state)
-        merged = (self.derive_flags(self, state) if self.derive_flags else {}) | (flags or {})
-        self._decide(state, merged)
+        action = self.action
+        aimed = self._aimed(state)
+        merged = (self.derive_flags(self, aimed) if self.derive_flags else {}) | (flags or {})
+        self._decide(aimed, merged)
+        if self.action != action:
+            # The tick of a change aims at the goal itself, the new action's aim applies from its next
+            # tick (docs/decisions.md: The pre-grasp descent as a mission action).
+            aimed = state
         self._advance_ramps(dt)
-        levels, activations = self.levels(state)
+        levels, activations = self.levels(aimed)
         ydot = self.solver.solve(levels)
         if not np.isfinite(ydot).all():
             log.warning("non-finite ẏ in action %s: holding still", self.action)
@@ -174,44 +194,75 @@ class Mission:
         for level in self.hierarchy:
             for o in level:
                 if self._progress[o.name] > 0.0:  # the objectives `levels` computed
-                    o.on_tick(state)
+                    o.on_tick(aimed)
         self.time_in_action += dt
         return ControlOutput(scale_to_limits(ydot, self.limits), self.current.gripper, self.action, activations, merged)
 
 
-# Tolerances of the grasp mission's derived flags.
-GOAL_POSITION_TOL = 0.02  # m
-GOAL_ANGLE_TOL = np.deg2rad(4.0)  # rad
+# The approach aims this far above the grasp goal, so the open fingers come down over the pipe
+# instead of sweeping into it; within PREGRASP_TOL_M of that point (position only) the descent begins.
+PREGRASP_HEIGHT_M = 0.30
+PREGRASP_TOL_M = 0.03
+# The grasp goal is reached (descend -> grasp) within GOAL_TOL_M and GOAL_TOL_RAD (the angle of
+# R_goalᵀ R): the power grasp tolerates a little tilt.
+GOAL_TOL_M = 0.02
+GOAL_TOL_RAD = np.deg2rad(7.0)
+# The lift's and the retreat's latched targets are reached within these (angle: |log(R_target Rᵀ)|).
+LIFT_TOL_M = 0.02
+RETREAT_TOL_M = 0.03
+TARGET_TOL_RAD = np.deg2rad(4.0)
 GRASP_CLOSE_TIME = 3.0  # s: without the caller's `grasped` flag, the gripper is taken as closed after this
 HOLD_TIME = 5.0  # s: without the caller's `held` flag, the hold is complete after this
 LIFT_HEIGHT = 0.3  # m
 RETREAT_HEIGHT = 0.15  # m: after a failed grasp, back off upward before approaching again
 
 
-def _reached(objective: Objective, state: ControlState, tol: float = GOAL_POSITION_TOL) -> bool:
+def _reached(objective: Objective, state: ControlState, tol_m: float) -> bool:
+    """The objective's frame within tol_m and TARGET_TOL_RAD of its goal."""
     assert isinstance(objective, EEApproach)
     error = objective.error(state)
-    return error is not None and error[0] < tol and error[1] < GOAL_ANGLE_TOL
+    return error is not None and error[0] < tol_m and error[1] < TARGET_TOL_RAD
+
+
+def _above_goal(objective: Objective, state: ControlState) -> bool:
+    """The frame within PREGRASP_TOL_M of the approach's aim (`state` aims as the approach does)."""
+    assert isinstance(objective, EEApproach)
+    error = objective.error(state)
+    return error is not None and error[0] < PREGRASP_TOL_M
+
+
+def _at_goal(objective: Objective, state: ControlState) -> bool:
+    """The frame within GOAL_TOL_M and GOAL_TOL_RAD of the grasp goal: close enough to close the hand."""
+    assert isinstance(objective, EEApproach)
+    T_goal = objective.goal(state)
+    if T_goal is None:
+        return False
+    T = state.configuration.T_world(objective.frame)
+    return bool(norm(T[:3, 3] - T_goal[:3, 3]) < GOAL_TOL_M and rotation_angle(T_goal[:3, :3].T @ T[:3, :3]) < GOAL_TOL_RAD)
 
 
 def _grasp_flags(mission: Mission, state: ControlState) -> Flags:
-    """Flags the grasp mission derives from its own state; the caller's flags override them."""
+    """Flags the grasp mission derives from its own state, the goal as the current action aims at it; the caller's flags override them."""
     t, action = mission.time_in_action, mission.action
     return {
         "target_lost": state.T_world_obj is None or state.T_world_grasp_goal is None,
-        "goal_reached": _reached(mission.objective("ee_approach"), state),
+        "above_goal": action == "approach" and _above_goal(mission.objective("ee_approach"), state),
+        "goal_reached": action == "descend" and _at_goal(mission.objective("ee_approach"), state),
         "grasped": action == "grasp" and t >= GRASP_CLOSE_TIME,
-        "lifted": action == "lift" and _reached(mission.objective("ee_lift"), state),
-        "retreated": action == "retreat" and _reached(mission.objective("ee_retreat"), state, 0.03),
+        "lifted": action == "lift" and _reached(mission.objective("ee_lift"), state, LIFT_TOL_M),
+        "retreated": action == "retreat" and _reached(mission.objective("ee_retreat"), state, RETREAT_TOL_M),
         "held": action == "hold" and t >= HOLD_TIME,
     }
 
 
 def grasp_mission(robot: UVMSModel, search_yaw_rate: float = 0.1, transition_time: float = 1.0, settings: TPCSettings | None = None) -> Mission:
-    """The seed's grasp mission: approach (the priority stack below), grasp, lift, hold; search; retry.
+    """The seed's grasp mission: approach (the priority stack below), descend, grasp, lift, hold; search; retry.
 
     Approach: (1) joint limits, camera centering; (2) manipulability, camera distance, camera height;
-    (3) horizontal attitude; (4) end-effector approach; (5) vehicle motion minimality.
+    (3) horizontal attitude; (4) end-effector approach; (5) vehicle motion minimality. The approach
+    aims PREGRASP_HEIGHT_M above the grasp goal; the descent is the same stack aiming at the goal
+    itself. One end-effector objective serves approach, descend and grasp, so the aim moves at once
+    instead of ramping from one objective to another.
     """
     jl, cc, man = JointLimits(robot), CameraCentering(), Manipulability()
     cd, ch, ha = CameraDistance(), CameraHeight(), HorizontalAttitude()
@@ -220,8 +271,10 @@ def grasp_mission(robot: UVMSModel, search_yaw_rate: float = 0.1, transition_tim
     hold = EEPoseHold("ee_hold")
     retreat = EEPoseHold("ee_retreat", (0.0, 0.0, RETREAT_HEIGHT))
     yaw, arm_still = VehicleYawRate(search_yaw_rate), ArmMotionMinimality()
+    approach = [[jl, cc], [man, cd, ch], [ha], [ee], [vmm]]
     actions = [
-        Action("approach", [[jl, cc], [man, cd, ch], [ha], [ee], [vmm]]),
+        Action("approach", approach, aim_above_goal_m=PREGRASP_HEIGHT_M),
+        Action("descend", approach),
         # Target lost: keep altitude and attitude, hold the arm, turn slowly to bring the object back into view.
         Action("search", [[jl], [ch], [ha], [yaw], [arm_still], [vmm]]),
         # The gripper closes with the grasp frame held on the goal and the vehicle still.
@@ -233,7 +286,9 @@ def grasp_mission(robot: UVMSModel, search_yaw_rate: float = 0.1, transition_tim
     ]
     arcs = [
         Arc("approach", "target_lost", "search"),
-        Arc("approach", "goal_reached", "grasp"),
+        Arc("approach", "above_goal", "descend"),
+        Arc("descend", "target_lost", "search"),
+        Arc("descend", "goal_reached", "grasp"),
         Arc("search", "target_lost", "approach", value=False),
         Arc("grasp", "grasp_failed", "retreat"),
         Arc("grasp", "grasped", "lift"),

@@ -2,13 +2,12 @@
 
 Each control tick it updates its `Configuration` from what the robot knows (navigation pose, joint
 encoders), builds the `ControlState` with the pose filter's object estimate and the grasp goal on
-the object, derives the
-gripper's flags from the finger encoders, and steps the grasp mission.
+the object, derives the gripper's flags from the finger encoders, and steps the grasp mission.
 - The goal: the grasp frame's z points down and its y along the pipe's axis (the power grasp
   wraps a cylinder lying along the palm's y), of the two such frames the one nearer the hand now
   (the pipe is symmetric end for end), placed so the pipe's axis sits where the grasp planner puts
-  it below the palm. The approach first aims `PREGRASP_HEIGHT_M` above it, then descends, so the
-  open fingers come down over the pipe instead of sweeping into it.
+  it below the palm. The mission's approach aims above it, then its descent brings the open hand
+  down onto it; the mission decides when the goal is reached.
 - `grasped` / `grasp_failed`: once the fingers have been closing for `CLOSE_SETTLE_S`, fingers
   stopped short of their closing targets are holding something; fingers that reached them closed
   on nothing (a miss, or the object slipped out later).
@@ -33,17 +32,15 @@ from maris_vision.objects import ObjectModel
 from maris_vision.robot import FINGER_JOINTS, UVMSModel
 from maris_vision.sim.gripper import power_grasp_targets
 
-PREGRASP_HEIGHT_M = 0.30
-PREGRASP_TOL_M = 0.03
-GOAL_TOL_M = 0.02
-GOAL_TOL_RAD = np.deg2rad(7.0)
 CLOSE_SETTLE_S = 2.0
 # Open pre-shape for an object on the floor: proximals 69 deg out, so the fingertips stay above the
 # floor while the palm comes down over the pipe (the planner's pre-shape assumes free space).
 FLOOR_PRESHAPE_J1 = -1.2
 BLOCKED_RAD = 0.04  # a finger this far short of its closing target is pressing on something
-SEABED_Z = 0.0
-HOLD_STATION = "hold_station"  # not a mission action: the controller's answer to broken pose data  # the pool's floor; a seabed world would read an altimeter
+SEABED_Z = 0.0  # the pool's floor; a seabed world would read an altimeter
+HOLD_STATION = "hold_station"  # not a mission action: the controller's answer to broken pose data
+# The actions that move toward the object: on broken pose data the controller holds station instead.
+STATION_HOLD_ACTIONS = ("approach", "descend", "search")
 
 
 class GraspController:
@@ -63,7 +60,6 @@ class GraspController:
         self.axis_obj = np.asarray(model.symmetries_continuous[0].axis, float) if model.symmetries_continuous else np.array([0.0, 0.0, 1.0])
         # The middle stretch of the object's axis the hand may close anywhere on (a tenth of its length each side).
         self.along_axis_m = 0.1 * float(np.max(model.extents_m))
-        self._descending = False
         self._closing_since: float | None = None
 
     def finger_targets(self, gripper: str) -> dict[str, float]:
@@ -75,7 +71,7 @@ class GraspController:
     def step(self, t: float, T_world_vehicle_nav: NDArray[np.float64], joint_angles: dict[str, float], pose_filter: PoseFilter, dt: float):
         """One control tick: the mission's ControlOutput (ẏ, gripper, action, activations)."""
         fault = pose_filter.fault(t)
-        if fault is not None and self.mission.action in ("approach", "search"):
+        if fault is not None and self.mission.action in STATION_HOLD_ACTIONS:
             return ControlOutput(np.zeros(Y_DIM), self.mission.current.gripper, HOLD_STATION, {}, {"fault": fault})
         self.configuration.update(self.robot.q_from_state(T_world_vehicle_nav, joint_angles))
         T_obj = None if pose_filter.lost(t) else pose_filter.T_world_obj
@@ -84,21 +80,8 @@ class GraspController:
         # The goal is built from the estimate the state has already checked (a non-finite one became
         # None), so it is finite too.
         T_obj = state.T_world_obj
-        goal = None if T_obj is None else self._goal(T_obj, T_grasp)
-        flags = self._gripper_flags(t, joint_angles)
-        if self.mission.action != "approach":
-            self._descending = False
-        elif goal is not None and not self._descending:
-            pregrasp = goal.copy()
-            pregrasp[2, 3] += PREGRASP_HEIGHT_M
-            if np.linalg.norm(T_grasp[:3, 3] - pregrasp[:3, 3]) < PREGRASP_TOL_M:
-                self._descending = True
-            else:
-                goal, flags["goal_reached"] = pregrasp, False
-        elif goal is not None:
-            flags["goal_reached"] = self._at_goal(T_grasp, goal)
-        state.T_world_grasp_goal = goal
-        return self.mission.step(state, flags, dt)
+        state.T_world_grasp_goal = None if T_obj is None else self._goal(T_obj, T_grasp)
+        return self.mission.step(state, self._gripper_flags(t, joint_angles), dt)
 
     def _goal(self, T_obj: NDArray[np.float64], T_grasp_now: NDArray[np.float64]) -> NDArray[np.float64]:
         """The grasp frame on the object nearer the hand's current orientation, at the point of the axis nearest the hand."""
@@ -111,10 +94,6 @@ class GraspController:
         # Anywhere along the middle of a pipe is as good: the hand need not travel along the axis.
         along = float(np.clip(np.dot(T_grasp_now[:3, 3] - T_obj[:3, 3], axis), -self.along_axis_m, self.along_axis_m))
         return make_T(R, T_obj[:3, 3] + along * axis + self.axis_offset_m * z)
-
-    def _at_goal(self, T_grasp: NDArray[np.float64], goal: NDArray[np.float64]) -> bool:
-        """Close enough to close the hand: the power grasp tolerates a little tilt."""
-        return bool(np.linalg.norm(T_grasp[:3, 3] - goal[:3, 3]) < GOAL_TOL_M and rotation_angle(goal[:3, :3].T @ T_grasp[:3, :3]) < GOAL_TOL_RAD)
 
     def _gripper_flags(self, t: float, joint_angles: dict[str, float]) -> dict[str, bool]:
         """`grasped` / `grasp_failed` from the finger encoders once the fingers have settled."""

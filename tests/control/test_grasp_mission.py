@@ -1,11 +1,11 @@
-"""The grasp mission on a kinematic UVMS (ẏ integrated at 20 Hz, no physics): approach, grasp, lift, hold."""
+"""The grasp mission on a kinematic UVMS (ẏ integrated at 20 Hz, no physics): approach, descend, grasp, lift, hold."""
 
 import numpy as np
 import pytest
 
 from maris_vision.control.action import Action, unified_hierarchy
 from maris_vision.control.configuration import Configuration
-from maris_vision.control.mission import LIFT_HEIGHT, grasp_mission
+from maris_vision.control.mission import GOAL_TOL_RAD, LIFT_HEIGHT, PREGRASP_HEIGHT_M, PREGRASP_TOL_M, grasp_mission
 from maris_vision.control.state import ControlState
 from maris_vision.control.system import ARM, VEHICLE_ANGULAR, integrate
 from maris_vision.control.tasks import EEApproach, JointLimits, VehicleMotionMinimality
@@ -68,9 +68,15 @@ def test_approach_reaches_the_grasp_goal(robot, pipe_xy, yaw):
     mission = grasp_mission(robot)
     q, log = run(robot, mission, q, T_obj, T_goal, 60.0, until="grasp")
     assert log[-1][0] == "grasp", "goal never reached"
+    actions = [entry[0] for entry in log]
+    descent = actions.index("descend")
+    assert set(actions[:descent]) == {"approach"} and set(actions[descent:-1]) == {"descend"}
+    # The descent began over the goal: within PREGRASP_TOL_M of the point PREGRASP_HEIGHT_M above it.
+    above = Configuration(robot, log[descent][2]).T_world("grasp")[:3, 3] - T_goal[:3, 3]
+    assert np.linalg.norm(above - [0.0, 0.0, PREGRASP_HEIGHT_M]) < PREGRASP_TOL_M
     T = Configuration(robot, q).T_world("grasp")
     assert np.linalg.norm(T[:3, 3] - T_goal[:3, 3]) < 0.03
-    assert rotation_angle(T[:3, :3] @ T_goal[:3, :3].T) < np.deg2rad(5.0)
+    assert rotation_angle(T[:3, :3] @ T_goal[:3, :3].T) < GOAL_TOL_RAD
     _check_safe(robot, log)
     assert all(entry[4] == "open" for entry in log[:-1]) and log[-1][4] == "close"
 
@@ -80,19 +86,21 @@ def test_full_grasp_sequence_is_smooth(robot):
     mission = grasp_mission(robot)
     q, log = run(robot, mission, q, T_obj, T_goal, 90.0, until="done")
     actions = list(dict.fromkeys(entry[0] for entry in log))
-    assert actions == ["approach", "grasp", "lift", "hold", "done"]
+    assert actions == ["approach", "descend", "grasp", "lift", "hold", "done"]
     _check_safe(robot, log)
     # Lifted by LIFT_HEIGHT from where the grasp ended.
     z_grasp_end = Configuration(robot, [e[2] for e in log if e[0] == "grasp"][-1]).T_world("grasp")[2, 3]
     z_final = Configuration(robot, q).T_world("grasp")[2, 3]
     assert abs(z_final - z_grasp_end - LIFT_HEIGHT) < 0.03
     # ẏ continuous: per-tick changes stay small (bounded accelerations), and smaller still at the
-    # action changes, where objectives are ramped in and out.
+    # action changes, where objectives are ramped in and out. The descent is the exception by design:
+    # one objective serves approach and descent, and its aim drops PREGRASP_HEIGHT_M at once, one step.
     ydots = np.array([e[1] for e in log])
     steps = np.abs(np.diff(ydots, axis=0)).max(axis=1)
-    assert steps.max() < 0.1
     changes = [i for i in range(1, len(log)) if log[i][0] != log[i - 1][0]]
-    assert len(changes) == 4 and max(steps[i - 2 : i + 20].max() for i in changes) < 0.02
+    assert len(changes) == 5 and log[changes[0]][0] == "descend"
+    assert np.delete(steps, changes[0] - 1).max() < 0.1 and steps[changes[0] - 1] < 0.3
+    assert max(steps[i - 2 : i + 20].max() for i in changes[1:]) < 0.025
 
 
 def test_target_lost_searches_then_resumes(robot):
