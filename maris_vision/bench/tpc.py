@@ -3,8 +3,10 @@
 Measured on the grasp mission's full approach stack (five levels, every objective evaluated) at a
 typical configuration: 3 s into an approach of a pipe on the floor, when several inequality
 objectives are in their transition zones. One "solve" is a whole control tick as the simulation
-runs it: a fresh `ControlState` (forward kinematics and Jacobians), every objective, the unified
-algorithm and the velocity limits. The solver alone is timed too.
+runs it: the configuration's update (forward kinematics and Jacobians), every objective, the
+unified algorithm and the velocity limits. The solver alone is timed too, and the project's
+reference workload before and after, so that figures from different machines (or from one machine
+at different loads) can be compared.
 """
 
 from __future__ import annotations
@@ -16,9 +18,11 @@ import platform
 import numpy as np
 
 from maris_vision.bench.report import command, machine_description
-from maris_vision.bench.timing import time_calls
+from maris_vision.bench.timing import one_thread, reference_workload_ms, time_calls
+from maris_vision.control.configuration import Configuration
 from maris_vision.control.mission import Mission, grasp_mission
-from maris_vision.control.system import ControlState, integrate
+from maris_vision.control.state import ControlState
+from maris_vision.control.system import integrate
 from maris_vision.geometry import make_T, rotation_about_axis
 from maris_vision.robot import UVMSModel
 
@@ -37,23 +41,26 @@ def _typical(robot: UVMSModel) -> tuple[Mission, ControlState]:
     y = -_PIPE[:3, 0]  # the half turn of the pipe nearer the hand's start orientation
     R_goal = np.column_stack([np.cross(y, [0.0, 0.0, -1.0]), y, [0.0, 0.0, -1.0]])
     goal = make_T(R_goal, _PIPE[:3, 3])
-    mission = grasp_mission(robot)
+    mission, configuration = grasp_mission(robot), Configuration(robot)
     for _ in range(int(3.0 / _DT)):
-        out = mission.step(ControlState(robot, q, _PIPE, goal, 0.0, _DT))
+        configuration.update(q)
+        out = mission.step(ControlState(configuration, _PIPE, goal, 0.0, _DT))
         q = integrate(robot, q, out.ydot, _DT)
-    return mission, ControlState(robot, q, _PIPE, goal, 0.0, _DT)
+    configuration.update(q)
+    return mission, ControlState(configuration, _PIPE, goal, 0.0, _DT)
 
 
 def measure(n: int = 3000) -> dict[str, float]:
     """Ticks per second and median µs of a full control tick, and of the solver alone."""
     robot = UVMSModel()
     mission, s = _typical(robot)
-    q, obj, goal = s.q, s.T_world_obj, s.T_world_grasp_goal
+    configuration, q, obj, goal = s.configuration, s.configuration.q, s.T_world_obj, s.T_world_grasp_goal
 
     def tick() -> None:
-        mission.step(ControlState(robot, q, obj, goal, 0.0, _DT))
+        configuration.update(q)
+        mission.step(ControlState(configuration, obj, goal, 0.0, _DT))
 
-    levels, _ = mission.levels(ControlState(robot, q, obj, goal, 0.0, _DT))
+    levels, _ = mission.levels(s)
     for _ in range(200):  # warm-up
         tick()
     ticks = time_calls(lambda i: tick(), n)
@@ -65,13 +72,23 @@ def measure(n: int = 3000) -> dict[str, float]:
     return {"tick_per_s": tick_rate, "tick_us": tick_us, "solve_per_s": solve_rate, "solve_us": solve_us, "rows": rows, "active": active}
 
 
+def _reference_one_thread_ms() -> float:
+    """`reference_workload_ms` with torch and OpenCV limited to one thread, as the tracker's speed section runs it."""
+    with one_thread():
+        return reference_workload_ms()
+
+
 def tpc_solve_section(n: int = 3000) -> str:
-    """Markdown: TPC solves per second on one core for the grasp mission's stack, median µs per solve."""
+    """Markdown: TPC solves per second on one core for the grasp mission's stack, median µs per solve, beside the reference workload."""
     threads = os.environ.get("OMP_NUM_THREADS", "unset")
     machine = f"{platform.processor() or platform.machine()}, Python {platform.python_version()}, OMP_NUM_THREADS={threads}"
+    reference_before = _reference_one_thread_ms()
     m = measure(n)
+    reference_after = _reference_one_thread_ms()
     verdict = "meets" if m["tick_per_s"] >= TARGET_SOLVES_PER_S else "misses"
-    log.info("TPC: %.0f ticks/s, %.0f µs median per tick", m["tick_per_s"], m["tick_us"])
+    # Median against median: how many full ticks run in the time of one reference workload (higher is faster code).
+    ticks_per_reference = 1e3 * 0.5 * (reference_before + reference_after) / m["tick_us"]
+    log.info("TPC: %.0f ticks/s, %.0f µs median per tick, %.1f ticks per reference workload", m["tick_per_s"], m["tick_us"], ticks_per_reference)
     return "\n".join(
         [
             "## Task-priority control (one core)",
@@ -84,6 +101,11 @@ def tpc_solve_section(n: int = 3000) -> str:
             "| --- | ---: | ---: |",
             f"| full tick (kinematics, objectives, TPC, limits) | {m['tick_per_s']:.0f} | {m['tick_us']:.0f} |",
             f"| TPC solver alone | {m['solve_per_s']:.0f} | {m['solve_us']:.0f} |",
+            "",
+            "This machine's speed at the time: the reference workload (`reference_workload_ms`, a fixed one-thread OpenCV",
+            f"blur, numpy exp/log and torch convolution) took {reference_before:.2f} ms before and {reference_after:.2f} ms after the timing;",
+            f"full ticks per reference workload (its median time over the tick's): **{ticks_per_reference:.1f}**. Solves/s count",
+            "every tick's wall time, other processes' included; the medians are less sensitive to them.",
             "",
             f"Target ≥ {TARGET_SOLVES_PER_S:.0f} solves/s for the full tick: {verdict} it ({n} ticks; {machine}).",
             "",

@@ -1,7 +1,7 @@
 """The control objective: a variable x with its Jacobian w.r.t. ẏ, a reactive reference rate and an activation.
 
 Following the seed (Simetti & Casalino's task-priority framework), each objective gives, at every
-control tick, the current value x, the Jacobian J (m x 13, ẋ = J ẏ), a reference rate
+control tick, the current value x, the Jacobian J (m x Y_DIM, ẋ = J ẏ), a reference rate
 ẋ̄ = −γ (x − x*) saturated to a maximum rate, and per-row activations a ∈ [0, 1]. Inequality
 objectives take x* as the nearest point of their zero-activation zone; equality objectives are
 always active.
@@ -21,12 +21,13 @@ from maris_vision.control.activation import (
     inner_target,
     ramp_scalar,
 )
-from maris_vision.control.system import Y_DIM, ControlState
+from maris_vision.control.state import ControlState
+from maris_vision.control.system import Y_DIM
 
 
 @dataclass
 class ObjectiveTerms:
-    """One objective's contribution at a tick: x (m), J (m x 13), reference rate (m), activation (m)."""
+    """One objective's contribution at a tick: x (m), J (m x Y_DIM), reference rate (m), activation (m)."""
 
     x: NDArray[np.float64]
     J: NDArray[np.float64]
@@ -59,6 +60,13 @@ class Objective(ABC):
     def on_enter(self, state: ControlState) -> None:
         """Hook called when an action that uses this objective becomes current (e.g. to latch a target)."""
 
+    def on_tick(self, state: ControlState) -> None:
+        """Hook called once at the end of every tick that computed this objective (e.g. to advance a clock).
+
+        `compute` is a pure function of the state, so evaluating the objectives changes nothing; what
+        an objective keeps from tick to tick advances here.
+        """
+
     @property
     def is_rate(self) -> bool:
         """True for objectives whose x is a velocity (x = J ẏ), not a function of the configuration."""
@@ -71,10 +79,11 @@ class InequalityObjective(Objective):
     def __init__(self, name: str, lower: float, upper: float, band: float, gain: float, max_rate: float) -> None:
         self.name, self.lower, self.upper, self.band = name, lower, upper, band
         self.gain, self.max_rate = gain, max_rate
+        self._scalar_bounds = np.ndim(lower) == 0
 
     def terms(self, x: NDArray[np.float64], J: NDArray[np.float64]) -> ObjectiveTerms:
         """Complete x and J with the inner-target reference rate and the interval activation."""
-        if x.shape == (1,) and np.ndim(self.lower) == 0:
+        if self._scalar_bounds and x.shape == (1,):
             return self._scalar_terms(float(x[0]), J)
         x_star = inner_target(x, self.lower, self.upper, self.band)
         return ObjectiveTerms(

@@ -10,12 +10,15 @@ C_j = l_j × B_lin,j + z_j × B_ang,j and D_j = B_lin,j × z_j.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
 from maris_vision.control.linalg import cross
 from maris_vision.control.objective import InequalityObjective, ObjectiveTerms
-from maris_vision.control.system import ARM, Y_DIM, ControlState
+from maris_vision.control.state import ControlState
+from maris_vision.control.system import ARM, Y_DIM
 
 _FRAME = "ee"
 
@@ -23,7 +26,7 @@ _FRAME = "ee"
 def manipulability_and_gradient(J_arm: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
     """μ and ∂μ/∂q_arm from the 6x7 world-aligned arm Jacobian (revolute joints)."""
     M = J_arm @ J_arm.T
-    mu = float(np.sqrt(max(np.linalg.det(M), 0.0)))
+    mu = math.sqrt(max(float(np.linalg.det(M)), 0.0))
     B = np.linalg.solve(M, J_arm)
     L, Z, BL, BA = J_arm[:3].T, J_arm[3:].T, B[:3].T, B[3:].T  # (7, 3) each
     C = cross(L, BL) + cross(Z, BA)
@@ -43,7 +46,7 @@ class Manipulability(InequalityObjective):
 
     def compute(self, state: ControlState) -> ObjectiveTerms:
         """x = μ; J = ∂μ/∂q_arm on the arm columns (vehicle motion does not change μ)."""
-        mu, grad = manipulability_and_gradient(state.jacobian(_FRAME)[:, ARM])
+        mu, grad = manipulability_and_gradient(state.configuration.jacobian(_FRAME)[:, ARM])
         J = np.zeros((1, Y_DIM))
         J[0, ARM] = grad
         return self.terms(np.array([mu]), J)

@@ -11,7 +11,8 @@ import numpy as np
 
 from maris_vision.control.activation import equality
 from maris_vision.control.objective import Objective, ObjectiveTerms
-from maris_vision.control.system import VEHICLE_ANGULAR, Y_DIM, ControlState
+from maris_vision.control.state import ControlState
+from maris_vision.control.system import VEHICLE_ANGULAR, Y_DIM
 
 
 class VehicleYawRate(Objective):
@@ -26,6 +27,10 @@ class VehicleYawRate(Objective):
     def on_enter(self, state: ControlState) -> None:
         """Restart the pattern: hold, then sweep."""
         self._elapsed = 0.0
+
+    def on_tick(self, state: ControlState) -> None:
+        """The pattern's clock: the sum of the ticks' dt since `on_enter`, over every tick that computed the objective."""
+        self._elapsed += state.dt
 
     def reference(self, elapsed_s: float) -> float:
         """The yaw rate `elapsed_s` into the search: zero while holding, then a triangle sweep of ±`sweep_rad`."""
@@ -42,9 +47,7 @@ class VehicleYawRate(Objective):
         return True
 
     def compute(self, state: ControlState) -> ObjectiveTerms:
-        """J maps body ω to world yaw rate; the reference is the constant search rate."""
+        """J maps body ω to world yaw rate; the reference is the search pattern's rate at its clock."""
         J = np.zeros((1, Y_DIM))
-        J[0, VEHICLE_ANGULAR] = state.R_world_vehicle[2]
-        rate = self.reference(self._elapsed)
-        self._elapsed += state.dt
-        return ObjectiveTerms(np.zeros(1), J, np.array([rate]), equality(1))
+        J[0, VEHICLE_ANGULAR] = state.configuration.R_world_vehicle[2]
+        return ObjectiveTerms(np.zeros(1), J, np.array([self.reference(self._elapsed)]), equality(1))
