@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
+from maris_vision.estimate import UNAVAILABLE, PoseEstimate
 from maris_vision.geometry import make_T, rotation_angle
 from maris_vision.objects import ObjectModel, symmetry_transforms
 
@@ -34,14 +35,11 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class PoseMeasurement:
-    """One vision answer: the object in cam_left at `stamp_s`, the camera's world pose then, and the tracker's verdict."""
+    """One vision answer: the tracker's estimate of the frame acquired at `stamp_s`, and the camera's world pose then."""
 
     stamp_s: float
-    T_cam_obj: NDArray[np.float64] | None
     T_world_cam: NDArray[np.float64]
-    state: str  # the tracker's, or "unavailable" when the pose source gave no answer
-    confidence: float
-    reason: str = ""
+    estimate: PoseEstimate  # state UNAVAILABLE when the pose source gave no answer
 
 
 # Refusals that mean the data or its source is broken (not merely that the tracker has not found the object).
@@ -89,7 +87,7 @@ class PoseFilter:
             self.refused += 1
             self.last_refusal = reason
             return reason
-        T = measurement.T_world_cam @ measurement.T_cam_obj
+        T = measurement.T_world_cam @ measurement.estimate.T_cam_left_obj
         p, confirmed = self.params, self.confirmed
         gate, jumps_to_reset = (p.confirmed_gate_m, p.confirmed_jumps_to_reset) if confirmed else (p.gate_m, p.jumps_to_reset)
         distance = None if self.T_world_obj is None else float(np.linalg.norm(T[:3, 3] - self.T_world_obj[:3, 3]))
@@ -132,16 +130,17 @@ class PoseFilter:
         return None
 
     def _problem(self, now_s: float, m: PoseMeasurement) -> str | None:
-        if m.state == "unavailable":
-            return f"source unavailable: {m.reason}"
-        if m.T_cam_obj is None:
-            return f"no pose (tracker {m.state})"
-        if not (np.all(np.isfinite(m.T_cam_obj)) and np.all(np.isfinite(m.T_world_cam))):
+        e = m.estimate
+        if e.state == UNAVAILABLE:
+            return f"source unavailable: {e.reason}"
+        if e.T_cam_left_obj is None:
+            return f"no pose (tracker {e.state})"
+        if not (np.all(np.isfinite(e.T_cam_left_obj)) and np.all(np.isfinite(m.T_world_cam))):
             return "non-finite pose"
-        if m.state != "tracking":
-            return f"tracker {m.state}"
-        if not m.confidence >= self.params.min_confidence:  # also refuses NaN
-            return f"confidence {m.confidence:.2f} below {self.params.min_confidence}"
+        if e.state != "tracking":
+            return f"tracker {e.state}"
+        if not e.confidence >= self.params.min_confidence:  # also refuses NaN
+            return f"confidence {e.confidence:.2f} below {self.params.min_confidence}"
         if now_s - m.stamp_s > self.params.stale_after_s or m.stamp_s > now_s + 1e-6:
             return f"stale or future stamp ({now_s - m.stamp_s:.2f} s old)"
         return None

@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 
 from maris_vision.control.pose_filter import PoseFilter, PoseMeasurement
 from maris_vision.control.system import Y_DIM
+from maris_vision.estimate import PoseEstimate
 from maris_vision.geometry import invert_T, make_T, perturbed_pose
 from maris_vision.objects import ObjectModel, load_object
 from maris_vision.perception.frame import LiveFrame
@@ -36,7 +37,7 @@ from maris_vision.rig import StereoRig, rig_from_model
 from maris_vision.robot import ARM_JOINTS, FINGER_JOINTS, UVMSModel
 from maris_vision.sim.dcl import DynamicControlLayer
 from maris_vision.sim.grasp_controller import HOLD_STATION
-from maris_vision.sim.pose_sources import PoseSource, VisionAnswer
+from maris_vision.sim.pose_sources import PoseSource
 from maris_vision.sim.trial_video import TrialVideo
 from maris_vision.sim.water_forces import Current, WaterForces
 
@@ -237,7 +238,7 @@ class GraspTrial:
                     answer, T_world_cam = self._vision(frame_index, writer, output)
                     frame_index += 1
                     record.vision_frames += 1
-                    pending.append((t + spec.vision_latency_s, PoseMeasurement(t, answer.T_cam_obj, T_world_cam, answer.state, answer.confidence, answer.reason)))
+                    pending.append((t + spec.vision_latency_s, PoseMeasurement(t, T_world_cam, answer)))
                 if k % KCL_EVERY == 0:
                     for _, measurement in [p for p in pending if p[0] <= t + 1e-9]:
                         refused = self.filter.update(t, measurement)
@@ -279,7 +280,7 @@ class GraspTrial:
             record.reason = f"time limit {spec.time_limit_s:.0f} s reached in action {record.final_action!r}"
         return record, series
 
-    def _vision(self, index: int, writer, output) -> tuple[VisionAnswer, NDArray[np.float64]]:
+    def _vision(self, index: int, writer, output) -> tuple[PoseEstimate, NDArray[np.float64]]:
         """One camera tick: render (unless ground truth needs no images) and ask the pose source."""
         if self.renderer is None:
             T_cam_obj, T_world_cam = self._truth_frame()

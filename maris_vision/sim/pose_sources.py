@@ -1,7 +1,7 @@
 """Where the closed loop's object poses come from: `truth`, `inproc` (the tracker here) or `service` (over sockets).
 
 Each source takes one rendered stereo frame at its acquisition time and answers with the tracker's
-verdict on it. Simulation time is the clock: the loop waits for the answer (so a run is the same
+estimate for it (`PoseEstimate`; an `unavailable` one when the source gave no answer). Simulation time is the clock: the loop waits for the answer (so a run is the same
 from the same seed, however fast the machine), and the answer reaches the controller `latency_s`
 of simulation time after acquisition, as it would on the vehicle.
 """
@@ -12,13 +12,13 @@ import logging
 import tempfile
 import time
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
 from maris_vision.errors import MarisError
+from maris_vision.estimate import PoseEstimate
 from maris_vision.objects import ObjectModel
 from maris_vision.perception.frame import LiveFrame
 from maris_vision.perception.tracker import Tracker
@@ -31,16 +31,6 @@ POSE_SOURCES = ("service", "inproc", "truth")
 SERVICE_REPLY_TIMEOUT_S = 2.0  # a pose normally comes within a tenth of that
 
 
-@dataclass(frozen=True)
-class VisionAnswer:
-    """The tracker's verdict on one frame."""
-
-    T_cam_obj: NDArray[np.float64] | None
-    state: str  # the tracker's state, or "unavailable" when the source gave no answer
-    confidence: float
-    reason: str = ""
-
-
 class PoseSource(ABC):
     """Answers stereo frames with object poses."""
 
@@ -51,8 +41,8 @@ class PoseSource(ABC):
         """Track this object from nothing (a new trial)."""
 
     @abstractmethod
-    def answer(self, frame: LiveFrame, T_cam_obj_true: NDArray[np.float64]) -> VisionAnswer:
-        """The verdict on one frame (`T_cam_obj_true` is used only by `truth`)."""
+    def answer(self, frame: LiveFrame, T_cam_obj_true: NDArray[np.float64]) -> PoseEstimate:
+        """The estimate for one frame (`T_cam_obj_true` is used only by `truth`)."""
 
     def close(self) -> None:
         """Release what the source holds."""
@@ -66,8 +56,8 @@ class TruthPoses(PoseSource):
     def start_trial(self, model: ObjectModel) -> None:
         pass
 
-    def answer(self, frame: LiveFrame, T_cam_obj_true: NDArray[np.float64]) -> VisionAnswer:
-        return VisionAnswer(np.array(T_cam_obj_true, float), "tracking", 1.0)
+    def answer(self, frame: LiveFrame, T_cam_obj_true: NDArray[np.float64]) -> PoseEstimate:
+        return PoseEstimate(np.array(T_cam_obj_true, float), "tracking", 1.0)
 
 
 class InprocPoses(PoseSource):
@@ -83,9 +73,8 @@ class InprocPoses(PoseSource):
     def start_trial(self, model: ObjectModel) -> None:
         self.tracker = Tracker(self.rig, model, self.robot)
 
-    def answer(self, frame: LiveFrame, T_cam_obj_true: NDArray[np.float64]) -> VisionAnswer:
-        estimate = self.tracker.process(frame)
-        return VisionAnswer(estimate.T_cam_left_obj, estimate.state, float(estimate.confidence), estimate.reason)
+    def answer(self, frame: LiveFrame, T_cam_obj_true: NDArray[np.float64]) -> PoseEstimate:
+        return self.tracker.process(frame)
 
 
 class ServicePoses(PoseSource):
@@ -112,23 +101,22 @@ class ServicePoses(PoseSource):
         # A selected target gets a fresh tracker on the service, which starts from nothing.
         self.client.control.select_target(model.name if model.source == "library" else str(model.mesh_path))
 
-    def answer(self, frame: LiveFrame, T_cam_obj_true: NDArray[np.float64]) -> VisionAnswer:
-        from maris_vision.service.frames import pose_matrix
+    def answer(self, frame: LiveFrame, T_cam_obj_true: NDArray[np.float64]) -> PoseEstimate:
+        from maris_vision.service.frames import estimate_from_message
 
         seq = self.client.frames.send(frame, wait_s=self.reply_timeout_s)
         if seq is None:
             self.timeouts += 1
-            return VisionAnswer(None, "unavailable", 0.0, "the service did not take the frame")
+            return PoseEstimate.unavailable("the service did not take the frame")
         deadline = time.monotonic() + self.reply_timeout_s
         while (left := deadline - time.monotonic()) > 0:
             message = self.client.poses.receive(left)
             if isinstance(message, self._protocol.Rejected) and message.frame_seq == seq:
-                return VisionAnswer(None, "unavailable", 0.0, f"the service rejected the frame: {message.reason}")
+                return PoseEstimate.unavailable(f"the service rejected the frame: {message.reason}")
             if isinstance(message, self._protocol.Pose) and message.frame_seq == seq:
-                T = None if message.position_m is None else pose_matrix(message.position_m, message.quat_xyzw)
-                return VisionAnswer(T, message.state, float(message.confidence), message.reason)
+                return estimate_from_message(message)
         self.timeouts += 1
-        return VisionAnswer(None, "unavailable", 0.0, f"no pose from the service within {self.reply_timeout_s} s")
+        return PoseEstimate.unavailable(f"no pose from the service within {self.reply_timeout_s} s")
 
     def close(self) -> None:
         self.client.close()

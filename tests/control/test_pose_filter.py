@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from maris_vision.control.pose_filter import PoseFilter, PoseMeasurement
+from maris_vision.estimate import PoseEstimate
 from maris_vision.geometry import make_T, rotation_about_axis
 from maris_vision.objects import load_object
 
@@ -11,7 +12,7 @@ T_OBJ = make_T(rotation_about_axis([0, 1, 0], np.pi / 2), [2.0, 0.1, 0.05])
 
 
 def _m(t, T_world_obj=T_OBJ, state="tracking", confidence=0.9):
-    return PoseMeasurement(t, None if T_world_obj is None else T_world_obj.copy(), np.eye(4), state, confidence)
+    return PoseMeasurement(t, np.eye(4), PoseEstimate(None if T_world_obj is None else T_world_obj.copy(), state, confidence))
 
 
 @pytest.fixture

@@ -8,9 +8,10 @@ import sys
 import numpy as np
 import pytest
 
+from maris_vision.estimate import PoseEstimate
 from maris_vision.sim.grasp_controller import HOLD_STATION, GraspController
 from maris_vision.sim.grasp_trial import GraspTrial, default_scene_trial, sample_trial
-from maris_vision.sim.pose_sources import ServicePoses, TruthPoses, VisionAnswer
+from maris_vision.sim.pose_sources import ServicePoses, TruthPoses
 from maris_vision.sim.trials import finished_trial
 
 
@@ -42,8 +43,8 @@ class BrokenPoses(TruthPoses):
         if not self.window[0] <= self.t < self.window[1]:
             return super().answer(frame, T_cam_obj_true)
         if self.kind == "nan":
-            return VisionAnswer(np.full((4, 4), np.nan), "tracking", 0.9)
-        return VisionAnswer(None, "unavailable", 0.0, "no pose from the service within 1 s")
+            return PoseEstimate(np.full((4, 4), np.nan), "tracking", 0.9)
+        return PoseEstimate.unavailable("no pose from the service within 1 s")
 
 
 @pytest.mark.parametrize("kind", ["nan", "unavailable"])
@@ -72,7 +73,7 @@ def test_service_that_stops_answering_is_reported_unavailable():
         answer = source.answer(frame, np.eye(4))
     finally:
         source.close()
-    assert answer.state == "unavailable" and answer.T_cam_obj is None and "service" in answer.reason
+    assert answer.state == "unavailable" and answer.T_cam_left_obj is None and "service" in answer.reason
 
 
 def test_vision_through_the_service_grasps_on_the_default_scene(tmp_path):
