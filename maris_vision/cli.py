@@ -317,7 +317,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="measure the project's figures and write docs/benchmarks.md")
     bench.add_argument("--out", default="docs/benchmarks.md")
     bench.add_argument("--frames", type=int, default=40)
-    bench.add_argument("--only", nargs="+", metavar="SECTION", help="measure only these sections (dataset, tracker, rendering, calibration, arm_mask, service, service_soak, tpc, grasp_truth, grasp)")
+    bench.add_argument("--only", nargs="+", metavar="SECTION",
+                       help="measure only these sections (dataset, tracker, rendering, calibration, arm_mask, service, service_soak, tpc, grasp_truth, grasp)")
     bench.add_argument("--grasp-trials", type=int, default=100, help="trials in each grasp section")
     bench.add_argument("--grasp-dir", type=Path, help="keep the grasp trials' records here and resume from those an interrupted run left")
     bench.set_defaults(func=_bench)

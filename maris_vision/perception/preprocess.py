@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 
 from maris_vision.colour import linear_to_srgb_u8, srgb_to_linear
 
+
 @dataclass(frozen=True)
 class PreprocessConfig:
     """Which steps run, and their strength."""

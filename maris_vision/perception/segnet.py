@@ -204,7 +204,8 @@ class ObjectSegmenter:
         return segmenter
 
     def probability(self, rgb: NDArray[np.uint8], roi: tuple[int, int, int, int] | None = None) -> NDArray[np.float32]:
-        """Object probability in [0,1] of the region roi=(x0, y0, x1, y1) (exclusive x1,y1, clipped to the image) of a rectified RGB image, at the ROI's full pixel resolution (shape (y1-y0, x1-x0)); roi None = whole image."""
+        """Object probability in [0,1] of the region roi=(x0, y0, x1, y1) (exclusive x1,y1, clipped to the image) of a
+        rectified RGB image, at the ROI's full pixel resolution (shape (y1-y0, x1-x0)); roi None = whole image."""
         return self.probabilities(rgb, roi, CLASSES.index("object"))[0]
 
     def probabilities(

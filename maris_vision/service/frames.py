@@ -8,9 +8,9 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from maris_vision.estimate import PoseEstimate
 from maris_vision.geometry import make_T, matrix_from_quat_xyzw, quat_xyzw_from_matrix
 from maris_vision.perception.frame import LiveFrame
-from maris_vision.estimate import PoseEstimate
 from maris_vision.rig import SIDES
 from maris_vision.service.protocol import (
     IMAGE_ENCODINGS,

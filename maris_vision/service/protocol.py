@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import msgspec
 
-from maris_vision.estimate import TRACKER_STATES
-
 SCHEMA = 1
 
 # PUB topics: every PUB message is two frames, [topic, msgpack body], so a subscriber can filter.

@@ -46,11 +46,11 @@ from foxglove.messages import (
 )  # fmt: skip
 
 from maris_vision.errors import MarisError
+from maris_vision.estimate import PoseEstimate
 from maris_vision.geometry import make_T, quat_xyzw_from_matrix
 from maris_vision.perception.arm_mask import ArmMasker
 from maris_vision.perception.frame import LiveFrame
 from maris_vision.perception.overlay import draw_outline, estimate_colour, tint_mask
-from maris_vision.estimate import PoseEstimate
 from maris_vision.perception.tracker import Tracker
 from maris_vision.rig import SIDES, StereoRig
 from maris_vision.robot import UVMSModel

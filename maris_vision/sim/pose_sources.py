@@ -1,9 +1,10 @@
 """Where the closed loop's object poses come from: `truth`, `inproc` (the tracker here) or `service` (over sockets).
 
 Each source takes one rendered stereo frame at its acquisition time and answers with the tracker's
-estimate for it (`PoseEstimate`; an `unavailable` one when the source gave no answer). Simulation time is the clock: the loop waits for the answer (so a run is the same
-from the same seed, however fast the machine), and the answer reaches the controller `latency_s`
-of simulation time after acquisition, as it would on the vehicle.
+estimate for it (`PoseEstimate`; an `unavailable` one when the source gave no answer). Simulation
+time is the clock: the loop waits for the answer (so a run is the same from the same seed, however
+fast the machine), and the answer reaches the controller `latency_s` of simulation time after
+acquisition, as it would on the vehicle.
 """
 
 from __future__ import annotations

@@ -13,7 +13,7 @@ from maris_vision.paths import DEFAULT_RIG
 from maris_vision.perception.body import Body, projection
 from maris_vision.perception.evidence import EvidenceImage
 from maris_vision.perception.modalities.base import Iteration, Measurements, Modality, NormalEquations, twist_rows
-from maris_vision.perception.modalities.depth import DepthModality, DepthParams
+from maris_vision.perception.modalities.depth import DepthModality
 from maris_vision.perception.modalities.region import LineFit, RegionModality, RegionParams, region_modalities
 from maris_vision.perception.optimizer import Optimizer, OptimizerParams
 from maris_vision.perception.quality import UNCONSTRAINED_ROTATION_VAR, covariance_cam, silhouette_iou

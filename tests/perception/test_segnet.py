@@ -7,6 +7,7 @@ import torch
 from maris_vision.errors import MarisError
 from maris_vision.perception import segnet
 
+
 @pytest.fixture(autouse=True)
 def one_thread():
     torch.set_num_threads(1)

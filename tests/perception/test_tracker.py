@@ -8,8 +8,8 @@ import pytest
 
 from maris_vision.datasets.bop import BopStereoDataset
 from maris_vision.datasets.metrics import Symmetry, pose_error
-from maris_vision.geometry import make_T, rotation_about_axis
 from maris_vision.estimate import TRACKER_STATES
+from maris_vision.geometry import make_T, rotation_about_axis
 from maris_vision.perception.recheck import RecheckParams
 from maris_vision.perception.tracker import Tracker, TrackerConfig
 from maris_vision.perception.view import FrameView
@@ -96,8 +96,8 @@ def test_track_writes_a_video_of_both_images(smoke, tmp_path):
 
 
 def test_track_names_a_missing_scene(smoke, tmp_path):
-    from maris_vision.errors import MarisError
     from maris_vision.datasets.track_video import track_scene
+    from maris_vision.errors import MarisError
 
     with pytest.raises(MarisError, match="scene 99 not in the dataset"):
         track_scene(smoke, 99, tmp_path / "x.mp4")

@@ -9,8 +9,8 @@ from maris_vision.service import protocol
 from maris_vision.service.frames import (
     decode_image,
     encode_image,
-    frame_message,
     frame_from_message,
+    frame_message,
 )
 from maris_vision.service.protocol import Frame, ProtocolError
 

@@ -48,12 +48,13 @@ def _send_good(client, smoke_frames, stamps, n: int) -> int:
 def test_good_frames_give_poses_near_the_truth(service, client, smoke_frames, stamps):
     client.control.reset()
     last = None
-    for frame, T_true in smoke_frames:
+    for frame, _ in smoke_frames:
         seq = client.frames.send(stamped(frame, stamps.next()), wait_s=2.0)
         last = _poses_until(client, seq)[-1]
         assert last.frame_seq == seq and last.schema == protocol.SCHEMA and last.object_id == "pipe_orange"
         assert last.stamp_published_ns >= last.stamp_acquired_ns or last.stamp_acquired_ns > time.time_ns()
         assert {"rectify", "queue", "total"} <= set(last.latency_ms)
+    T_true = smoke_frames[-1][1]  # the last frame's truth
     assert last.state == "tracking", last.reason
     error = np.linalg.norm(np.array(last.position_m) - T_true[:3, 3])
     assert error < 0.015, f"{1000 * error:.1f} mm"

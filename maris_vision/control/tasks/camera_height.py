@@ -17,7 +17,8 @@ class CameraHeight(InequalityObjective):
 
     dim = 1
 
-    def __init__(self, min_height: float = 0.75, max_height: float = 3.0, band: float = 0.15, gain: float = 0.5, max_rate: float = 0.15, frame: str = "cam_left") -> None:
+    def __init__(self, min_height: float = 0.75, max_height: float = 3.0, band: float = 0.15, gain: float = 0.5, max_rate: float = 0.15,
+                 frame: str = "cam_left") -> None:  # fmt: skip
         super().__init__("camera_height", min_height, max_height, band, gain, max_rate)
         self.frame = frame
 
