@@ -87,6 +87,7 @@ def test_truncated_dataset_is_a_clear_error(smoke, tmp_path):
     assert "000001.png" in str(err.value)
 
 
+@pytest.mark.slow  # starts a local Ray cluster; the process-pool generator is in CI's subset
 def test_ray_generation_gives_the_same_dataset(smoke, tmp_path):
     out = tmp_path / "ray"
     assert generate("smoke", out, workers=2, ray_address="local") == 2

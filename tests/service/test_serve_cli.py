@@ -45,6 +45,7 @@ def test_bad_config_and_busy_port_exit_non_zero_with_one_line(tmp_path, smoke):
     assert result.returncode == 2 and "requires CurveZMQ keys" in result.stderr
 
 
+@pytest.mark.slow  # restarts a service process; the service's sockets are in CI's subset
 def test_clients_reconnect_after_a_restart_within_2_s(tmp_path, smoke, smoke_frames, stamps):
     ports = free_ports()
     config = _config(tmp_path, smoke, ports)

@@ -1,9 +1,12 @@
-"""The short soak CI runs: a `maris serve` process at 10 Hz with three subscribers (the 30-minute one is `make bench`)."""
+"""A short soak (`make test-all`): a `maris serve` process at 10 Hz with three subscribers (the 30-minute one is `make bench`)."""
+
+import pytest
 
 from maris_vision.bench.load_generator import run_load
 from maris_vision.service.process import ServiceProcess, free_ports, write_config
 
 
+@pytest.mark.slow  # 20 s of load; the service's load handling is in CI's subset (test_service)
 def test_short_soak_at_10_hz_three_subscribers(tmp_path, smoke, smoke_frames):
     ports = free_ports()
     service = ServiceProcess(write_config(tmp_path / "service.yaml", ports, rig=str(smoke / "camera_rig.yaml")), threads=1)

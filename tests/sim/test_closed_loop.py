@@ -104,6 +104,7 @@ def test_grasp_command_writes_summary_and_report_and_is_deterministic(tmp_path):
     assert runs[0]["records"] == runs[1]["records"]
 
 
+@pytest.mark.slow  # three `maris grasp` runs; the runner's determinism is in CI's subset
 def test_an_interrupted_grasp_run_resumes_from_the_trials_it_left(tmp_path):
     def grasp(trials: int, *extra: str) -> dict:
         result = subprocess.run([sys.executable, "-m", "maris_vision.cli", "grasp", "--trials", str(trials), "--seed", "3", "--pose-source", "truth",
