@@ -195,21 +195,21 @@ class StereoRenderer:
     ) -> CameraFrame:
         """Water, lens and noise on one camera's clean render (runs in the post-processing thread)."""
         labels = self._labels[clean.geom_id]
-        rgb = clean.rgb
-        if self.water is not None:
+        if self.water is None:
+            light = srgb_to_linear(clean.rgb)
+        else:
             T_cam_world = invert_T(T_world_cam)
             snow_cam = None if snow is None else snow.transformed(T_cam_world @ T_world_vehicle)
             sun = None
             if self.lighting == "dynamic":
                 down_cam = T_cam_world[:3, :3] @ np.array([0.0, 0.0, -1.0])
                 sun = SunRays(self.depth_below_surface_m, t=time_s, seed=self.seed, down_cam=tuple(down_cam))
-            rgb = self._imaging[side].apply(
+            light = self._imaging[side].apply(
                 clean.rgb, clean.depth, self.water, lights, snow=snow_cam, light_gain=gain, sun=sun
             )
         # Lens blur and resampling mix light, so they run in linear RGB; noise is added on the
-        # sensor's pixels, after the lens; quantisation to 8-bit sRGB comes last.
+        # sensor's pixels, after the lens; the one quantisation, to 8-bit sRGB, comes last.
         lens = self._lens[side]
-        light = srgb_to_linear(rgb)
         if self.lens_psf_sigma_px > 0:
             light = cv2.GaussianBlur(light, (0, 0), self.lens_psf_sigma_px)
         light = lens.apply(light, "linear")

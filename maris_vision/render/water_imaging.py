@@ -6,8 +6,9 @@ on its path from lamp to surface (`lights.lamp_path_transmission`); the revised 
 & Treibitz (CVPR 2018) attenuates the direct signal and adds backscatter, with sun shafts
 (`lights.SunRays`) brightening the veiling light near the surface; small-angle forward scatter
 blurs more with range; marine snow is drawn lit by the lamps (`marine_snow`); then cos^4
-vignetting and 8-bit sRGB quantisation (`colour`). Sensor noise belongs on the sensor's pixels,
-after the lens distortion: `StereoRenderer` adds it there (`sensor_noise`).
+vignetting. The result stays linear float32 for the lens stage: `StereoRenderer` blurs and
+distorts it, adds sensor noise on the sensor's pixels (`sensor_noise`) and quantises to 8-bit
+sRGB (`colour`) last, once.
 Each step on its own, on whole images, is in tests/render/reference_optics.py, which the tests
 compare this fused path against.
 
@@ -23,7 +24,7 @@ import cv2
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from maris_vision.colour import SRGB_DECODE_U8, linear_to_srgb_u8
+from maris_vision.colour import SRGB_DECODE_U8
 from maris_vision.geometry import ray_range_from_depth
 from maris_vision.render.lights import SpotLight, SunRays, lamp_path_transmission
 from maris_vision.render.marine_snow import composite_snow, snow_layer, snow_over
@@ -170,8 +171,10 @@ class WaterImaging:
         snow: tuple[ArrayLike, ArrayLike] | None = None,
         light_gain: float = 1.0,
         sun: SunRays | None = None,
-    ) -> NDArray[np.uint8]:
-        """The water-degraded 8-bit sRGB image of a clean render and its planar depth (inf: no surface).
+    ) -> F32:
+        """The water-degraded linear RGB image (float32) of a clean 8-bit sRGB render and its planar
+        depth (inf: no surface). Values above 1 (overexposed) are kept: they clip only at the final
+        8-bit encoding, after the lens has spread them.
 
         `lights` are the lamps lit in the render, in this camera's frame; `light_gain` scales the
         clean image (lamp flicker); `snow` is (points, sizes) in this camera's frame (a MarineSnow or
@@ -190,13 +193,12 @@ class WaterImaging:
         if snow is not None and len(snow[0]):
             layer = snow_layer(self._depth, self.K, snow[0], snow[1], lights, params)
             over = None if layer is None else snow_over(layer)  # at half resolution: the layer is smooth
-        out = np.empty((self.height, self.width, 3), dtype=np.uint8)
+        out = np.empty((self.height, self.width, 3), dtype=np.float32)
         for rows in _strips(self.height):
             x = _scatter_blend(I[rows], _upsample_rows(mix, rows), r[rows], params.forward_scatter)
             if over is not None:
                 x = composite_snow(x, *(_upsample_rows(term, rows) for term in over))
-            x = cv2.multiply(x, self._vignette[rows])
-            out[rows] = linear_to_srgb_u8(x)
+            cv2.multiply(x, self._vignette[rows], dst=out[rows])
         return out
 
     def _lit_and_attenuated(

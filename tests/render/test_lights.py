@@ -6,6 +6,7 @@ import numpy as np
 from reference_optics import spot_path_transmission
 from water_scene import LAMPS, H, K, W, scene, water_params
 
+from maris_vision.colour import linear_to_srgb_u8
 from maris_vision.render.lights import SpotLight, SunRays, dynamic_light_state
 from maris_vision.render.water_imaging import WaterImaging
 
@@ -34,8 +35,8 @@ def test_sun_rays_are_stronger_near_the_surface():
     params = water_params("clear")
     imaging = WaterImaging(K, W, H)
 
-    def render(sun: SunRays | None) -> np.ndarray:
-        return imaging.apply(clean, depth, params, LAMPS, sun=sun).astype(float)
+    def render(sun: SunRays | None) -> np.ndarray:  # in 8-bit sRGB levels
+        return linear_to_srgb_u8(imaging.apply(clean, depth, params, LAMPS, sun=sun)).astype(float)
 
     base = render(None)
     gain = [(render(SunRays(d, t=1.0)) - base).mean() for d in (1.0, 30.0)]

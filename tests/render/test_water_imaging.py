@@ -13,7 +13,7 @@ from reference_optics import (
 )
 from water_scene import LAMPS, H, K, W, scene, water_params
 
-from maris_vision.colour import linear_to_srgb_u8, srgb_to_linear
+from maris_vision.colour import srgb_to_linear
 from maris_vision.geometry import ray_range_from_depth
 from maris_vision.render import water_imaging
 from maris_vision.render.lights import SpotLight, SunRays
@@ -89,8 +89,9 @@ def test_pipeline_matches_the_physics_functions():
     imaging = WaterImaging(K, W, H, vignetting_power=0.0)
     out = imaging.apply(clean, depth, params, LAMPS, light_gain=0.8)
     J = srgb_to_linear(clean) * 0.8 * spot_path_transmission(points_from_depth(depth, K), LAMPS, params.beta_D)
-    expected = linear_to_srgb_u8(attenuate(J, ray_range_from_depth(depth, K), params))
-    assert np.abs(out.astype(int) - expected).max() <= 1
+    expected = attenuate(J, ray_range_from_depth(depth, K), params)
+    # Both in linear float32: they differ by float32 rounding only.
+    assert out.dtype == np.float32 and np.allclose(out, expected, rtol=1e-5, atol=1e-7)
 
 
 def test_same_inputs_same_bytes_other_snow_other_image():
@@ -104,7 +105,7 @@ def test_same_inputs_same_bytes_other_snow_other_image():
         return imaging.apply(clean, depth, params, LAMPS, snow=snow, light_gain=1.1, sun=SunRays(3.0, t=0.5))
 
     first = render(imaging, 5)
-    assert first.dtype == np.uint8 and first.shape == (H, W, 3)
+    assert first.dtype == np.float32 and first.shape == (H, W, 3)
     assert np.array_equal(first, render(imaging, 5)), "the reused work images leave nothing behind"
     assert np.array_equal(first, render(WaterImaging(K, W, H), 5))
     assert not np.array_equal(first, render(imaging, 6))
