@@ -17,3 +17,16 @@ def smoke(tmp_path_factory):
     out = tmp_path_factory.mktemp("smoke")
     assert generate("smoke", out, workers=1) == load_spec("smoke").scenes
     return out
+
+
+@pytest.fixture(scope="session")
+def random_weights(tmp_path_factory):
+    """A weights file of an untrained segmentation network (seeded)."""
+    import torch
+
+    from maris_vision.perception import segnet
+
+    torch.manual_seed(0)
+    path = tmp_path_factory.mktemp("weights") / "segnet.pt"
+    segnet.save_weights(segnet.SegNet(), path, {})
+    return path

@@ -13,15 +13,6 @@ def one_thread():
     torch.set_num_threads(1)
 
 
-@pytest.fixture(scope="module")
-def random_weights(tmp_path_factory):
-    """A weights file of an untrained net (seeded)."""
-    torch.manual_seed(0)
-    path = tmp_path_factory.mktemp("weights") / "segnet.pt"
-    segnet.save_weights(segnet.SegNet(), path, {})
-    return path
-
-
 def test_probability_shapes_and_range(random_weights):
     seg = segnet.ObjectSegmenter(random_weights)
     rgb = np.random.default_rng(0).integers(0, 256, (480, 640, 3), dtype=np.uint8)

@@ -9,7 +9,6 @@ import torch
 from maris_vision.datasets.bop import FrameAnnotation, SceneWriter, write_rig
 from maris_vision.errors import MarisError
 from maris_vision.geometry import make_T
-from maris_vision.perception import segnet
 from maris_vision.rig import StereoRig
 from maris_vision.training.train import train
 from maris_vision.training.validation import evaluate_iou
@@ -22,15 +21,6 @@ WATER = {"name": "coastal"}
 @pytest.fixture(autouse=True)
 def one_thread():
     torch.set_num_threads(1)
-
-
-@pytest.fixture(scope="module")
-def random_weights(tmp_path_factory):
-    """A weights file of an untrained net (seeded)."""
-    torch.manual_seed(0)
-    path = tmp_path_factory.mktemp("weights") / "segnet.pt"
-    segnet.save_weights(segnet.SegNet(), path, {})
-    return path
 
 
 def _rig() -> StereoRig:
