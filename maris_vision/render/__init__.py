@@ -1,1 +1,2 @@
-"""The simulated underwater world: world assembly (MjSpec), camera rendering, water image formation, lens."""
+"""The simulated underwater world: world assembly (MjSpec), object placement, scenery, textures, camera
+rendering, water image formation (lights, marine snow, sensor noise), lens."""

@@ -1,1 +1,2 @@
-"""Closed-loop simulation of the UVMS: thruster allocation now; DCL, disturbances and trials to come."""
+"""Closed-loop simulation of the UVMS: water forces, thrusters, the dynamic control layer, the pose sources,
+the grasp controller, one grasp trial judged by physics, and the trial runner with its report."""
