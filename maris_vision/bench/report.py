@@ -1,8 +1,9 @@
 """The benchmark page, docs/benchmarks.md: its sections between markers, and the lines each section opens with.
 
 Each section lies between `<!-- bench:KEY -->` and `<!-- /bench:KEY -->`, so that one section can
-be measured again without touching the others. Each names the command that produced it, the date
-(`command`) and the machine (`machine_description`): a figure means something only beside them.
+be measured again without touching the others. Each names the command that produced it, the date and
+the commit of the code measured (`command`) and the machine (`machine_description`): a figure means
+something only beside them.
 """
 
 from __future__ import annotations
@@ -10,13 +11,16 @@ from __future__ import annotations
 import datetime
 import os
 import platform
+import subprocess
 from pathlib import Path
 
 import mujoco
 
+from maris_vision.paths import PROJECT_ROOT
+
 # The water classes the tracker's and the segmentation network's targets are stated for: their tables' columns.
 WATERS = ("clear", "coastal", "turbid")
-PAGE_HEADER = "# Benchmarks\n\nMeasured figures only; each section names the command that produced it and the machine.\n"
+PAGE_HEADER = "# Benchmarks\n\nMeasured figures only; each section names the command that produced it, the date, the commit measured and the machine.\n"
 
 
 def machine_description() -> str:
@@ -41,8 +45,21 @@ def machine_line() -> str:
 
 
 def command(how: str = "") -> str:
-    """The start of a section's command line: "Command: `make bench` (HOW), DATE", without the closing punctuation."""
-    return f"Command: `make bench`{f' ({how})' if how else ''}, {datetime.date.today().isoformat()}"
+    """The start of a section's command line: "Command: `make bench` (HOW), DATE, commit C", without the closing punctuation."""
+    return f"Command: `make bench`{f' ({how})' if how else ''}, {datetime.date.today().isoformat()}, {code_version()}"
+
+
+def code_version() -> str:
+    """The measured code's commit ("commit abc1234", "+ uncommitted changes" when the tree differs), or why it is unknown."""
+    def git(*args: str) -> str:
+        return subprocess.run(["git", *args], cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=30, check=True).stdout.strip()
+
+    try:
+        commit = git("rev-parse", "--short", "HEAD")
+        dirty = bool(git("status", "--porcelain", "--untracked-files=no", "--", "maris_vision"))
+    except (OSError, subprocess.SubprocessError):
+        return "commit unknown (not a git checkout)"
+    return f"commit {commit}{' + uncommitted changes' if dirty else ''}"
 
 
 def write_section(page: Path, key: str, body: str) -> None:
