@@ -85,7 +85,7 @@ def _eval(args: argparse.Namespace) -> None:
 
 def _switches(args: argparse.Namespace) -> dict[str, bool]:
     """The tracker switches set on the command line (--no-arm-mask, --preprocess, ...), by TrackerConfig field."""
-    return {name: getattr(args, name) for name in TRACKER_SWITCHES if getattr(args, name) is not None}
+    return {name: getattr(args, name) for name in ABLATION_FLAGS if getattr(args, name) is not None}
 
 
 def _train(args: argparse.Namespace) -> None:
@@ -190,7 +190,7 @@ def _grasp(args: argparse.Namespace) -> None:
 
 # The tracker's ablation switches, TrackerConfig's boolean fields (a test holds this table to them): name -> (default, what
 # the flag does). A switch on by default is turned off by --no-NAME, one off by default turned on by --NAME.
-TRACKER_SWITCHES = {
+ABLATION_FLAGS = {
     "arm_mask": (True, "do not mask the arm"),
     "segnet": (True, "track with colour histograms, not the network"),
     "fuse_histograms": (True, "the network's evidence alone, without the colour histograms"),
@@ -202,7 +202,7 @@ TRACKER_SWITCHES = {
 
 def _add_switches(parser: argparse.ArgumentParser) -> None:
     """The tracker's ablation switches."""
-    for name, (default, text) in TRACKER_SWITCHES.items():
+    for name, (default, text) in ABLATION_FLAGS.items():
         flag = f"--{'no-' if default else ''}{name.replace('_', '-')}"
         parser.add_argument(flag, dest=name, action="store_const", const=not default, default=None, help=f"tracker ablation: {text}")
 

@@ -22,7 +22,7 @@ class PoseEstimate:
     """The object's pose in the left camera's optical frame, the tracker's state and its belief in it."""
 
     T_cam_left_obj: NDArray[np.float64] | None  # None until the object was found once
-    state: str  # one of TRACKER_STATES, or UNAVAILABLE
+    state: TrackerState | Literal["unavailable"]  # one of TRACKER_STATES, or UNAVAILABLE
     confidence: float  # in [0, 1]; high means a small error
     covariance: NDArray[np.float64] | None = None  # 6x6, (x, y, z, rx, ry, rz) in cam_left about the object origin; None: not given
     timings_ms: dict[str, float] = field(default_factory=dict)  # per stage, and `total`

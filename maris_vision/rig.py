@@ -166,7 +166,7 @@ class StereoRig:
     def write_camera_infos(self, directory: str | Path, stem: str = "maris") -> list[Path]:
         """Write `<stem>_left.yaml` and `<stem>_right.yaml` ROS camera_info files; returns their paths."""
         paths = []
-        for side in ("left", "right"):
+        for side in SIDES:
             path = Path(directory) / f"{stem}_{side}.yaml"
             path.write_text(yaml.safe_dump(self.camera_info(side), sort_keys=False, default_flow_style=None))
             paths.append(path)
@@ -194,7 +194,7 @@ def rig_from_model(xml_path: str | Path = UVMS_XML) -> StereoRig:
     except ValueError as exc:
         raise MarisError(f"MJCF does not compile: {one_line(exc)}", xml_path) from exc
     numerics = read_custom_numerics(xml_path)
-    for side in ("left", "right"):
+    for side in SIDES:
         if f"camera/cam_{side}/distortion" not in numerics or numerics[f"camera/cam_{side}/distortion"].size != 5:
             raise MarisError(f"missing custom numeric 'camera/cam_{side}/distortion' (5 plumb_bob coefficients)", xml_path)
     K1, T_vehicle_left = model_camera(model, "cam_left", xml_path)

@@ -67,11 +67,11 @@ def test_the_ablation_flags_are_the_trackers_switches():
     """Every boolean field of TrackerConfig has its flag, turning it away from its default, and nothing else does."""
     from dataclasses import fields
 
-    from maris_vision.cli import TRACKER_SWITCHES, _switches, build_parser
+    from maris_vision.cli import ABLATION_FLAGS, _switches, build_parser
     from maris_vision.perception.tracker import SWITCHES, TrackerConfig
 
     defaults = {f.name: f.default for f in fields(TrackerConfig) if f.name in SWITCHES}
-    assert {name: default for name, (default, _) in TRACKER_SWITCHES.items()} == defaults
+    assert {name: default for name, (default, _) in ABLATION_FLAGS.items()} == defaults
     args = build_parser().parse_args(["eval", "DIR", "--out", "OUT", "--no-fuse-histograms", "--preprocess"])
     assert _switches(args) == {"fuse_histograms": False, "preprocess": True}
     assert _switches(build_parser().parse_args(["eval", "DIR", "--out", "OUT"])) == {}

@@ -74,6 +74,20 @@ def test_a_basic_module_importing_control_breaks_the_layers(package, unchanged_r
     _broken(package, "Layers: each imports only the layers below it", "maris_vision.geometry is not allowed to import maris_vision.control")
 
 
+def test_control_importing_perception_breaks_their_independence(package, unchanged_report):
+    _add_import(package / "control" / "tpc.py", "import maris_vision.perception.quality")
+    line = "maris_vision.control.tpc -> maris_vision.perception.quality"
+    assert line not in unchanged_report
+    _broken(package, "Layers: each imports only the layers below it", line)
+
+
+def test_control_importing_sim_breaks_its_contract(package, unchanged_report):
+    _add_import(package / "control" / "mission.py", "import maris_vision.sim.dcl")
+    line = "maris_vision.control.mission -> maris_vision.sim.dcl"
+    assert line not in unchanged_report
+    _broken(package, "control never imports sim", line)
+
+
 def test_two_siblings_importing_each_other_break_the_acyclic_contract(package, unchanged_report):
     (package / "calib" / "first.py").write_text('"""One of two siblings."""\n\nimport maris_vision.calib.second  # noqa: F401\n')
     (package / "calib" / "second.py").write_text('"""The other."""\n\nimport maris_vision.calib.first  # noqa: F401\n')

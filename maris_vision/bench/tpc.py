@@ -60,7 +60,7 @@ def measure(n: int = 3000) -> dict[str, float]:
         configuration.update(q)
         mission.step(ControlState(configuration, obj, goal, 0.0, _DT))
 
-    levels, _ = mission.levels(s)
+    levels, _ = mission.levels(mission.aimed(s))  # as the tick solves them: the approach aims above the goal
     for _ in range(200):  # warm-up
         tick()
     ticks = time_calls(lambda i: tick(), n)

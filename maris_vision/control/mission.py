@@ -124,7 +124,7 @@ class Mission:
             if o.name not in old:
                 o.on_enter(state)
 
-    def _aimed(self, state: ControlState) -> ControlState:
+    def aimed(self, state: ControlState) -> ControlState:
         """The state as the current action's objectives see it: the grasp goal raised by the action's aim."""
         height = self.current.aim_above_goal_m
         if height == 0.0 or state.T_world_grasp_goal is None:
@@ -149,7 +149,8 @@ class Mission:
             self._progress[name] = min(p + step, 1.0) if name in active else max(p - step, 0.0)
 
     def levels(self, state: ControlState) -> tuple[list[Level], dict[str, float]]:
-        """The hierarchy's levels at this state, with transition ramps folded into the activations (changes nothing)."""
+        """The hierarchy's levels at this state as given (`aimed(state)`: as the current action aims), with transition
+        ramps folded into the activations (changes nothing)."""
         assert self._progress is not None
         levels, activations = [], {}
         for level in self.hierarchy:
@@ -178,7 +179,7 @@ class Mission:
             for o in self.current.objectives:
                 o.on_enter(state)
         action = self.action
-        aimed = self._aimed(state)
+        aimed = self.aimed(state)
         merged = (self.derive_flags(self, aimed) if self.derive_flags else {}) | (flags or {})
         self._decide(aimed, merged)
         if self.action != action:
@@ -274,7 +275,7 @@ def grasp_mission(robot: UVMSModel, search_yaw_rate: float = 0.1, transition_tim
     approach = [[jl, cc], [man, cd, ch], [ha], [ee], [vmm]]
     actions = [
         Action("approach", approach, aim_above_goal_m=PREGRASP_HEIGHT_M),
-        Action("descend", approach),
+        Action("descend", [list(level) for level in approach]),
         # Target lost: keep altitude and attitude, hold the arm, turn slowly to bring the object back into view.
         Action("search", [[jl], [ch], [ha], [yaw], [arm_still], [vmm]]),
         # The gripper closes with the grasp frame held on the goal and the vehicle still.

@@ -225,9 +225,8 @@ def evaluate(
     summary = {"method": label, "dataset": str(dataset_dir), "split": context["split"], **report(records)}
     (out_dir / "report.json").write_text(json.dumps(summary, indent=2, default=_json_default))
     (out_dir / "frames.json").write_text(json.dumps([asdict(r) for r in records], default=_json_default))
-    from maris_vision.datasets import (
-        report_plots,  # matplotlib only when a report is written
-    )
+    # matplotlib loads only when a report is written
+    from maris_vision.datasets import report_plots
 
     plots = report_plots.write_plots(out_dir, records, BopStereoDataset(dataset_dir, context["split"]), context)
     (out_dir / "report.md").write_text(report_plots.markdown(summary, plots))

@@ -51,6 +51,7 @@ from maris_vision.geometry import make_T, quat_xyzw_from_matrix
 from maris_vision.perception.arm_mask import ArmMasker
 from maris_vision.perception.frame import LiveFrame
 from maris_vision.perception.overlay import draw_outline, estimate_colour, tint_mask
+from maris_vision.perception.rectify import Rectifier
 from maris_vision.perception.tracker import Tracker
 from maris_vision.rig import SIDES, StereoRig
 from maris_vision.robot import UVMSModel
@@ -83,7 +84,7 @@ class Recorder:
                 self.close()
                 raise MarisError(f"cannot start the Foxglove bridge on {foxglove_host}:{foxglove_port}: {exc}") from None
         self._channels()
-        self._maps = {side: rig.rectification_maps(side, cv2.CV_16SC2) for side in SIDES}
+        self._rectifier = Rectifier(rig)
         self._T_rect_cam = make_T(rig.R1, np.zeros(3))
         self._masker = ArmMasker(rig, UVMSModel())  # its own robot model: Pinocchio data is not shared across threads
         self._queue: queue.Queue = queue.Queue(maxsize=QUEUE_FRAMES)
@@ -150,7 +151,7 @@ class Recorder:
             frame_id = f"cam_{side}"
             self._images[side].log(_jpeg(frame.rgb[side], stamp, frame_id), log_time=frame.stamp_ns)
             self._masks[side].log(_png(masks[side].astype(np.uint8) * 255, stamp, frame_id), log_time=frame.stamp_ns)
-            rectified = cv2.remap(frame.rgb[side], *self._maps[side], cv2.INTER_LINEAR)
+            rectified = self._rectifier.image(side, frame.rgb[side])
             tint_mask(rectified, masks[side])
             if estimate.T_cam_left_obj is not None:
                 P = self.rig.P1 if side == "left" else self.rig.P2

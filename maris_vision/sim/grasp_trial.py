@@ -33,7 +33,7 @@ from maris_vision.render.scene import DEFAULT_TARGET_XY_YAW
 from maris_vision.render.stereo import StereoRenderer
 from maris_vision.render.water import load_water_class
 from maris_vision.render.world import World, build_world, make_data
-from maris_vision.rig import StereoRig, rig_from_model
+from maris_vision.rig import SIDES, StereoRig, rig_from_model
 from maris_vision.robot import ARM_JOINTS, FINGER_JOINTS, UVMSModel
 from maris_vision.sim.dcl import DynamicControlLayer
 from maris_vision.sim.grasp_controller import HOLD_STATION
@@ -193,7 +193,7 @@ class GraspTrial:
         rendered = self.renderer.render(self.data, frame_index=index)
         T_nav = self.T_world_vehicle_nav()
         robot = rendered.robot
-        frame = LiveFrame({s: rendered.camera(s).rgb for s in ("left", "right")}, int(robot.stamp_ns), tuple(robot.joint_names),
+        frame = LiveFrame({s: rendered.camera(s).rgb for s in SIDES}, int(robot.stamp_ns), tuple(robot.joint_names),
                           np.asarray(robot.joint_angles, float), T_nav)  # fmt: skip
         T_cam_obj = invert_T(rendered.camera("left").T_world_cam) @ self.T_world_obj_true()
         return frame, T_cam_obj, T_nav @ self.rig.T_vehicle_cam_left

@@ -17,6 +17,7 @@ from maris_vision.errors import MarisError
 from maris_vision.geometry import invert_T, make_T
 from maris_vision.perception.body import Body
 from maris_vision.perception.overlay import draw_outline, estimate_colour
+from maris_vision.perception.rectify import Rectifier
 
 EXTERNAL_SIZE = (640, 480)
 
@@ -37,14 +38,14 @@ class TrialVideo:
         self.camera.lookat[:] = 0.5 * (trial.T_world_obj_true()[:3, 3] + trial.T_world_vehicle_true()[:3, 3])
         self.camera.distance, self.camera.azimuth, self.camera.elevation = 4.0, 135.0, -25.0
         self.body = Body(trial.model_obj)
-        self.maps = trial.rig.rectification_maps("left", cv2.CV_16SC2)
+        self.rectifier = Rectifier(trial.rig)
         self.T_rect_cam = make_T(trial.rig.R1, np.zeros(3))
 
     def add(self, frame, answer, output) -> None:
         """One video frame from this camera tick."""
         self.external.update_scene(self.trial.data, self.camera)
         outside = self.external.render()
-        view = cv2.remap(frame.rgb["left"], *self.maps, cv2.INTER_LINEAR)
+        view = self.rectifier.image("left", frame.rgb["left"])
         estimate = self.trial.filter.T_world_obj
         if estimate is not None:
             T_cam_obj = invert_T(frame.T_world_vehicle_nav @ self.trial.rig.T_vehicle_cam_left) @ estimate

@@ -24,14 +24,14 @@ from maris_vision.datasets.methods.icp_baseline import (
     IcpBaseline,
     IcpParams,
     disparity_cloud,
+    grey,
     make_sgbm,
-    rectification_maps,
-    rectify_gray,
 )
 from maris_vision.geometry import make_T, rotation_about_axis
 from maris_vision.objects import load_object
 from maris_vision.perception.frame import LiveFrame
-from maris_vision.rig import StereoRig
+from maris_vision.perception.rectify import Rectifier
+from maris_vision.rig import SIDES, StereoRig
 
 TOLERANCE_M = 0.03
 WORST_M = 0.1  # a frame may be off by more than TOLERANCE_M, but a broken prediction is off by 17-21 cm, a broken frame by 2 m
@@ -112,7 +112,9 @@ def test_a_perturbed_start_converges(smoke_dataset, model, tracked):
     start_pos, end_pos = np.array(start_pos), np.array(end_pos)
     print(f"\nto the true-start estimate, mm: {np.round(start_pos * 1e3).tolist()} -> {np.round(end_pos * 1e3).tolist()}")
     print(f"axis deg: {np.round(start_axis, 1).tolist()} -> {np.round(end_axis, 1).tolist()}")
-    assert end_pos.mean() < 0.75 * start_pos.mean()  # without the registration the start would stay put (ratio 1)
+    # 0.62 on the smoke frames (since the renderer quantises once; 0.6 was the bound before, on other bytes); without the
+    # registration the start would stay put (ratio 1).
+    assert end_pos.mean() < 0.75 * start_pos.mean()
     assert np.mean(end_pos < start_pos) >= 0.75
     assert np.mean(end_axis) < 0.75 * np.mean(start_axis)
 
@@ -188,8 +190,8 @@ def test_disparity_cloud_is_in_the_left_optical_frame():
     rng = np.random.default_rng(0)
     texture = cv2.GaussianBlur(rng.uniform(0, 255, (1200, 1200)).astype(np.float32), (0, 0), 1.2)
     texture = cv2.normalize(texture, None, 0, 255, cv2.NORM_MINMAX)
-    maps = rectification_maps(rig)
-    left, right = (rectify_gray(_render_plane(side, texture), *maps[side]) for side in ("left", "right"))
+    rectifier = Rectifier(rig)
+    left, right = (grey(rectifier.image(side, _render_plane(side, texture))) for side in SIDES)
     params = IcpParams()
     points = disparity_cloud(make_sgbm(params), left, right, rig, params.num_disparities)
     assert len(points) > 0.5 * W * H

@@ -307,8 +307,6 @@ def test_stereo_agreement_tells_the_true_pose_from_a_tilted_or_farther_one(pipe,
 class _PointModality(Modality):
     """A modality written outside the package: the object origin pulled to a point (three rows of residuals)."""
 
-    name = "point"
-
     def __init__(self, target: np.ndarray, weight: float):
         self.target, self.weight = target, weight
 

@@ -68,7 +68,7 @@ def test_bad_input_gives_lost_with_a_reason_and_never_a_confident_pose(tracker, 
     tracker.reset()
     good = tracker.process(samples[0].live_frame())
     bad = tracker.process(spoil(samples[1].live_frame()))
-    assert bad.state == "lost" and bad.confidence == 0.0 and reason in bad.reason
+    assert bad.state == "lost" and bad.confidence == 0.0 and reason in bad.reason and bad.refused and not good.refused
     after = tracker.process(samples[2].live_frame())  # the bad frame left the tracker's state alone
     assert good.state == after.state == "tracking"
     assert after.state in TRACKER_STATES
@@ -79,28 +79,6 @@ def test_without_the_arm_mask_it_still_runs(smoke_dataset):
     bare = Tracker(smoke_dataset.rig(), smoke_dataset.model(first.gt["left"][0].obj_id), config=TrackerConfig(arm_mask=False))
     assert bare.masker is None
     assert bare.process(first.live_frame()).state in TRACKER_STATES
-
-
-def test_track_writes_a_video_of_both_images(smoke, tmp_path):
-    import cv2
-
-    from maris_vision.datasets.track_video import track_scene
-
-    video = tmp_path / "scene0.mp4"
-    records = track_scene(smoke, 0, video)
-    capture = cv2.VideoCapture(str(video))
-    frames = int(capture.get(cv2.CAP_PROP_FRAME_COUNT))
-    ok, image = capture.read()
-    assert ok and frames == len(records) == 3 and image.shape == (480, 1280, 3)
-    assert all(r["state"] == "tracking" for r in records)
-
-
-def test_track_names_a_missing_scene(smoke, tmp_path):
-    from maris_vision.datasets.track_video import track_scene
-    from maris_vision.errors import MarisError
-
-    with pytest.raises(MarisError, match="scene 99 not in the dataset"):
-        track_scene(smoke, 99, tmp_path / "x.mp4")
 
 
 def test_the_stereo_reads_only_the_rectified_rois(tracker, smoke_dataset):

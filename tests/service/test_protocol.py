@@ -4,13 +4,17 @@ import msgspec
 import numpy as np
 import pytest
 
+from maris_vision.estimate import PoseEstimate
+from maris_vision.geometry import make_T, rotation_about_axis
 from maris_vision.perception.frame import LiveFrame
 from maris_vision.service import protocol
 from maris_vision.service.frames import (
     decode_image,
     encode_image,
+    estimate_from_message,
     frame_from_message,
     frame_message,
+    pose_message,
 )
 from maris_vision.service.protocol import Frame, ProtocolError
 
@@ -32,6 +36,24 @@ def test_frame_round_trip_is_lossless(encoding):
     assert message.seq == 7 and back.stamp_ns == 123 and back.joint_names == frame.joint_names
     np.testing.assert_array_equal(back.rgb["left"], frame.rgb["left"])
     np.testing.assert_allclose(back.T_world_vehicle_nav, frame.T_world_vehicle_nav, atol=1e-12)
+
+
+@pytest.mark.parametrize("found", [True, False])
+def test_a_pose_estimate_crosses_the_wire_and_back(found):
+    """pose_message and estimate_from_message are inverses (to float rounding): pose, state, confidence, covariance, reason."""
+    T = make_T(rotation_about_axis([0.2, 1.0, -0.3], 0.7), [0.1, -0.2, 1.4]) if found else None
+    covariance = np.diag(np.arange(1.0, 7.0)) * 1e-4
+    estimate = PoseEstimate(T, "tracking" if found else "searching", 0.8 if found else 0.0, covariance, {"refine": 3.5}, "" if found else "not yet")
+    frame = protocol.decode(protocol.encode(frame_message(_frame(), 5)), Frame)
+    wire = protocol.decode(protocol.encode(pose_message(estimate, frame, 9, "pipe_orange", np.eye(4), 1.0, 2.0)), protocol.Pose)
+    back = estimate_from_message(wire)
+    assert (back.state, back.confidence, back.reason) == (estimate.state, estimate.confidence, estimate.reason)
+    np.testing.assert_allclose(back.covariance, covariance)
+    assert back.timings_ms["refine"] == 3.5 and back.timings_ms["total"] == 2.0
+    if found:
+        np.testing.assert_allclose(back.T_cam_left_obj, T, atol=1e-12)
+    else:
+        assert back.T_cam_left_obj is None and wire.position_m is None
 
 
 def test_jpeg_is_close():

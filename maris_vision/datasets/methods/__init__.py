@@ -27,7 +27,7 @@ METHODS: dict[str, Callable[[dict[str, bool]], Method]] = {"tracker": _tracker, 
 
 
 def make_method(name: str, switches: dict[str, bool] | None = None) -> Method:
-    """A fresh instance of a registered method, with its switches (tracker: arm_mask, preprocess, segnet)."""
+    """A fresh instance of a registered method, with its switches (the tracker's: `perception.tracker.SWITCHES`)."""
     if name not in METHODS:
         raise MarisError(f"unknown method {name!r}; known: {sorted(METHODS)}")
     return METHODS[name](dict(switches or {}))

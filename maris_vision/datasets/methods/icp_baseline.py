@@ -28,8 +28,9 @@ from maris_vision.estimate import PoseEstimate
 from maris_vision.geometry import invert_T, transform_points
 from maris_vision.objects import ObjectModel
 from maris_vision.perception.frame import LiveFrame
+from maris_vision.perception.rectify import Rectifier
 from maris_vision.perception.roi_stereo import semi_global_matcher
-from maris_vision.rig import StereoRig
+from maris_vision.rig import SIDES, StereoRig
 
 # Open3D's ICP error terms by name; point-to-plane is the baseline's.
 ESTIMATORS = {
@@ -79,7 +80,7 @@ class IcpBaseline(Method):
         """A baseline with `params` (defaults if None); `start_sequence` readies it for a sequence."""
         self.params = params or IcpParams()
         self._rig: StereoRig | None = None
-        self._maps: dict[str, tuple[NDArray, NDArray]] = {}
+        self._rectifier: Rectifier | None = None
         self._sgbm: cv2.StereoSGBM | None = None
         self._model_cloud: o3d.geometry.PointCloud | None = None
         self._centre_obj = np.zeros(3)
@@ -93,7 +94,7 @@ class IcpBaseline(Method):
             raise ValueError(f"{self.name} needs the first frame's pose (needs_first_pose)")
         p = self.params
         self._rig = rig
-        self._maps = rectification_maps(rig)
+        self._rectifier = Rectifier(rig)
         self._sgbm = make_sgbm(p)
         self._model_cloud = sample_model_cloud(model, p.model_points, p.seed)
         lo, hi = np.min(model.vertices, axis=0), np.max(model.vertices, axis=0)
@@ -108,12 +109,12 @@ class IcpBaseline(Method):
         Timings: "rectify" (remap and grey), "sgbm" (disparity and 3-D points), "icp" (crop,
         downsampling, normals and registration).
         """
-        if self._rig is None or self._sgbm is None or self._model_cloud is None:
+        if self._rig is None or self._rectifier is None or self._sgbm is None or self._model_cloud is None:
             raise RuntimeError("process() called before start_sequence()")
         p = self.params
         T_pred = self._predict(frame.T_world_vehicle_nav)
         t0 = time.perf_counter()
-        left, right = (rectify_gray(frame.rgb[side], *self._maps[side]) for side in ("left", "right"))
+        left, right = (grey(self._rectifier.image(side, frame.rgb[side])) for side in SIDES)
         t1 = time.perf_counter()
         points = disparity_cloud(self._sgbm, left, right, self._rig, p.num_disparities)
         t2 = time.perf_counter()
@@ -167,20 +168,14 @@ def register(
     return invert_T(shift) @ np.array(result.transformation), float(np.clip(result.fitness, 0.0, 1.0))
 
 
-def rectification_maps(rig: StereoRig) -> dict[str, tuple[NDArray, NDArray]]:
-    """Per side, the `cv2.remap` maps that undistort and rectify a raw image (fixed-point, fast)."""
-    return {side: rig.rectification_maps(side, cv2.CV_16SC2) for side in ("left", "right")}
-
-
 def make_sgbm(p: IcpParams) -> cv2.StereoSGBM:
     """The baseline's semi-global matcher over the full disparity range."""
     return semi_global_matcher(0, p.num_disparities, p.block_size, p.uniqueness_ratio, p.speckle_window, p.speckle_range)
 
 
-def rectify_gray(rgb: NDArray[np.uint8], map1: NDArray, map2: NDArray) -> NDArray[np.uint8]:
-    """A raw RGB (or grey) image undistorted and rectified by its maps, as grey."""
-    rectified = cv2.remap(rgb, map1, map2, cv2.INTER_LINEAR)
-    return rectified if rectified.ndim == 2 else cv2.cvtColor(rectified, cv2.COLOR_RGB2GRAY)
+def grey(image: NDArray[np.uint8]) -> NDArray[np.uint8]:
+    """An RGB image as grey (a grey one as it is)."""
+    return image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_RGB2GRAY)
 
 
 def disparity_cloud(

@@ -3,6 +3,12 @@
 As in M3T (DLR's 3DObjectTracking), a modality turns one frame's measurements into the gradient and
 Hessian of its cost at the current pose, in the body twist (omega, v) of the object frame; the
 optimizer sums whatever modalities it holds and takes the Gauss-Newton step.
+
+What a modality may read is fixed here: the frame's `Measurements` (each camera's evidence image, the
+left ROI's disparity) and the iteration's `Iteration` (the line spacing, the body's outline in each
+camera, which the optimizer draws once for all of them). A modality that needs another kind of data
+(edges, a second stereo pair) adds a field to `Measurements` and has the tracker's frame view
+(`view.py`) fill it; the optimizer does not change.
 """
 
 from __future__ import annotations
@@ -59,8 +65,6 @@ class Iteration:
 
 class Modality(ABC):
     """One kind of evidence about the object's pose."""
-
-    name: str
 
     @abstractmethod
     def equations(self, T_rect_obj: NDArray[np.float64], measurements: Measurements, iteration: Iteration) -> NormalEquations:

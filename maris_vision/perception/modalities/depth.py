@@ -41,8 +41,6 @@ class DepthParams:
 class DepthModality(Modality):
     """Normal equations from the left ROI's disparity for the body at a pose."""
 
-    name = "depth"
-
     def __init__(self, body: Body, P_left: NDArray[np.float64], baseline_m: float, params: DepthParams = DepthParams()):
         self.body, self.P, self.params = body, P_left, params
         self.fB = float(P_left[0, 0]) * baseline_m

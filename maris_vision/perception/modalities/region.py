@@ -59,7 +59,7 @@ class RegionModality(Modality):
         if params.probability_clip**params.samples < _SMALLEST_LIKELIHOOD:
             raise ValueError(f"a line's likelihood would underflow float32: probability_clip {params.probability_clip} "
                              f"to the power of {params.samples} samples is below {_SMALLEST_LIKELIHOOD:.0e}")  # fmt: skip
-        self.name, self.side, self.P, self.params = f"region_{side}", side, P, params
+        self.side, self.P, self.params = side, P, params
         n = params.samples
         self._steps = np.arange(n) - (n - 1) / 2.0
         self._offsets = np.arange(params.offset_margin, n - params.offset_margin)

@@ -3,15 +3,16 @@
 import pytest
 
 from maris_vision.bench.load_generator import run_load
+from maris_vision.datasets.bop import BopStereoDataset
 from maris_vision.service.process import ServiceProcess, free_ports, write_config
 
 
 @pytest.mark.slow  # 20 s of load; the service's load handling is in CI's subset (test_service)
-def test_short_soak_at_10_hz_three_subscribers(tmp_path, smoke, smoke_frames):
+def test_short_soak_at_10_hz_three_subscribers(tmp_path, smoke):
     ports = free_ports()
     service = ServiceProcess(write_config(tmp_path / "service.yaml", ports, rig=str(smoke / "camera_rig.yaml")), threads=1)
     try:
-        result = run_load(service, ports, [frame for frame, _ in smoke_frames], rate_hz=10.0, duration_s=20.0, subscribers=3)
+        result = run_load(service, ports, smoke_frames_of(smoke), rate_hz=10.0, duration_s=20.0, subscribers=3)
     finally:
         assert service.stop() == 0
     assert result.errors == 0 and result.frames_rejected == 0
@@ -22,3 +23,9 @@ def test_short_soak_at_10_hz_three_subscribers(tmp_path, smoke, smoke_frames):
     settled = [mib for t, mib in result.rss_mib if t >= 5.0]
     assert settled[-1] <= 1.10 * settled[0], f"resident memory grew from {settled[0]:.0f} to {settled[-1]:.0f} MiB"
     assert result.rss_max_mib <= 1536
+
+
+def smoke_frames_of(dataset_dir):
+    """The frames of a dataset's first scene as a live system receives them."""
+    dataset = BopStereoDataset(dataset_dir, "test")
+    return [sample.live_frame() for sample in dataset.frames(dataset.scenes()[0])]
