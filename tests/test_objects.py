@@ -9,9 +9,9 @@ import yaml
 from scipy.spatial import cKDTree
 
 from maris_vision.errors import MarisError
-from maris_vision.objects import list_objects, load_object, symmetry_transforms
+from maris_vision.objects.library import generate
+from maris_vision.objects.model import list_objects, load_object, symmetry_transforms
 from maris_vision.paths import OBJECTS_DIR
-from maris_vision.render.shapes import generate
 
 LIBRARY = ["amphora", "box", "can", "pipe_grey", "pipe_orange", "t_junction", "valve_wheel"]
 
@@ -76,7 +76,7 @@ def test_symmetry_counts():
 
 
 def test_generator_reproduces_committed_library(tmp_path):
-    """`python -m maris_vision.render.shapes` regenerates the committed files byte for byte."""
+    """`python -m maris_vision.objects.library` regenerates the committed files byte for byte."""
     for folder in generate(tmp_path):
         for path in folder.iterdir():
             assert path.read_bytes() == (OBJECTS_DIR / folder.name / path.name).read_bytes(), path

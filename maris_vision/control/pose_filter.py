@@ -28,7 +28,7 @@ from scipy.spatial.transform import Rotation
 
 from maris_vision.estimate import UNAVAILABLE, PoseEstimate
 from maris_vision.geometry import make_T, rotation_angle
-from maris_vision.objects import ObjectModel, symmetry_transforms
+from maris_vision.objects.model import ObjectModel, symmetry_transforms
 
 log = logging.getLogger(__name__)
 

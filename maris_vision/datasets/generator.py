@@ -31,7 +31,7 @@ from maris_vision.geometry import (
     quat_wxyz_from_matrix,
     rotation_about_axis,
 )
-from maris_vision.objects import load_object
+from maris_vision.objects.model import load_object
 from maris_vision.render.geom_groups import OBJECT_GROUP
 from maris_vision.render.placement import ObjectPlacement
 from maris_vision.render.stereo import StereoFrame, StereoRenderer, arm_mask

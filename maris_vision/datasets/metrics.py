@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
 from maris_vision.geometry import make_T, project_points, rotation_about_axis, rotation_angle, transform_points
-from maris_vision.objects import ObjectModel, symmetry_transforms
+from maris_vision.objects.model import ObjectModel, symmetry_transforms
 
 # Success criteria of the issue: RBOT's 5 cm / 5 deg, grasp-ready 10 mm / 5 deg, ADD(-S) < 0.1 d.
 RBOT_T_M, RBOT_R_DEG = 0.05, 5.0

@@ -14,7 +14,7 @@ import msgspec
 import yaml
 
 from maris_vision.errors import MarisError, one_line
-from maris_vision.objects import load_object
+from maris_vision.objects.model import load_object
 from maris_vision.paths import DATASETS_DIR
 from maris_vision.render.stereo import LIGHTING_MODES
 from maris_vision.render.water import load_water_class

@@ -17,7 +17,7 @@ import trimesh
 from numpy.typing import NDArray
 
 from maris_vision.errors import MarisError
-from maris_vision.objects import ObjectModel
+from maris_vision.objects.model import ObjectModel
 
 _OUTSIDE_TEST_PX = 2.0  # how far off the edge the filled silhouette is probed to tell outer edges
 FIXED_POINT_LIMIT = 2.0**30  # outline vertices beyond this (1/16 px units) are not drawn: int32 would wrap them

@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 from maris_vision.errors import MarisError
 from maris_vision.estimate import PoseEstimate
 from maris_vision.geometry import invert_T, make_T
-from maris_vision.objects import ObjectModel
+from maris_vision.objects.model import ObjectModel
 from maris_vision.perception.arm_mask import ArmMasker
 from maris_vision.perception.body import Body
 from maris_vision.perception.detector import Detection, Detector

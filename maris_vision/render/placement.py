@@ -20,7 +20,7 @@ from scipy.spatial import ConvexHull
 
 from maris_vision.errors import MarisError
 from maris_vision.geometry import make_T, rotation_about_axis
-from maris_vision.objects import ObjectModel
+from maris_vision.objects.model import ObjectModel
 from maris_vision.render.geom_groups import FLOOR_GROUP
 
 # Where unposed objects go, in the vehicle's heading frame (within the arm's reach).

@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 
 from maris_vision.errors import MarisError, one_line
 from maris_vision.geometry import make_T, quat_wxyz_from_matrix
-from maris_vision.objects import ObjectModel, load_object
+from maris_vision.objects.model import ObjectModel, load_object
 from maris_vision.paths import UVMS_XML, WORLDS_DIR
 from maris_vision.render.geom_groups import COLLISION_GROUP, OBJECT_GROUP
 from maris_vision.render.placement import FloorProbe, ObjectInstance, ObjectPlacement, place_objects

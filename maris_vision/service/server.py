@@ -33,7 +33,7 @@ import zmq
 from zmq.utils.monitor import recv_monitor_message
 
 from maris_vision.errors import MarisError
-from maris_vision.objects import ObjectModel, load_object
+from maris_vision.objects.model import ObjectModel, load_object
 from maris_vision.perception.tracker import Tracker
 from maris_vision.rig import StereoRig
 from maris_vision.robot import UVMSModel

@@ -27,7 +27,7 @@ from maris_vision.datasets.evaluate import one_split
 from maris_vision.datasets.generator import SceneRenderer, plan_scene
 from maris_vision.datasets.spec import load_spec
 from maris_vision.errors import MarisError
-from maris_vision.objects import ObjectModel
+from maris_vision.objects.model import ObjectModel
 from maris_vision.perception.frame import LiveFrame
 from maris_vision.rig import SIDES
 from maris_vision.service import protocol

@@ -28,7 +28,7 @@ from maris_vision.control.mission import ControlOutput
 from maris_vision.control.pose_filter import PoseFilter
 from maris_vision.control.system import Y_DIM
 from maris_vision.geometry import make_T, rotation_angle
-from maris_vision.objects import ObjectModel
+from maris_vision.objects.model import ObjectModel
 from maris_vision.robot import FINGER_JOINTS, UVMSModel
 from maris_vision.sim.gripper import power_grasp_targets
 

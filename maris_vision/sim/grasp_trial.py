@@ -26,7 +26,7 @@ from maris_vision.control.pose_filter import PoseFilter, PoseMeasurement
 from maris_vision.control.system import Y_DIM
 from maris_vision.estimate import PoseEstimate
 from maris_vision.geometry import invert_T, make_T, perturbed_pose
-from maris_vision.objects import ObjectModel, load_object
+from maris_vision.objects.model import ObjectModel, load_object
 from maris_vision.perception.frame import LiveFrame
 from maris_vision.render.placement import ObjectPlacement
 from maris_vision.render.scene import DEFAULT_TARGET_XY_YAW

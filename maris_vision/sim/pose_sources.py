@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 from maris_vision.errors import MarisError
 from maris_vision.estimate import PoseEstimate
-from maris_vision.objects import ObjectModel
+from maris_vision.objects.model import ObjectModel
 from maris_vision.perception.frame import LiveFrame
 from maris_vision.perception.tracker import Tracker
 from maris_vision.rig import StereoRig

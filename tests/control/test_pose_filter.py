@@ -6,7 +6,7 @@ import pytest
 from maris_vision.control.pose_filter import PoseFilter, PoseMeasurement
 from maris_vision.estimate import PoseEstimate
 from maris_vision.geometry import make_T, rotation_about_axis
-from maris_vision.objects import load_object
+from maris_vision.objects.model import load_object
 
 T_OBJ = make_T(rotation_about_axis([0, 1, 0], np.pi / 2), [2.0, 0.1, 0.05])
 

@@ -21,7 +21,7 @@ from maris_vision.datasets.bop import (
 )
 from maris_vision.errors import MarisError
 from maris_vision.geometry import make_T, rotation_about_axis
-from maris_vision.objects import load_object
+from maris_vision.objects.model import load_object
 from maris_vision.rig import StereoRig
 
 H, W = 48, 64

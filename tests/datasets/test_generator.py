@@ -11,7 +11,7 @@ from maris_vision.datasets.check import check_dataset
 from maris_vision.datasets.generator import generate
 from maris_vision.errors import MarisError
 from maris_vision.geometry import transform_points
-from maris_vision.objects import load_object
+from maris_vision.objects.model import load_object
 from maris_vision.rig import SIDES
 
 

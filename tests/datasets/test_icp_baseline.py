@@ -28,7 +28,7 @@ from maris_vision.datasets.methods.icp_baseline import (
     make_sgbm,
 )
 from maris_vision.geometry import make_T, rotation_about_axis
-from maris_vision.objects import load_object
+from maris_vision.objects.model import load_object
 from maris_vision.perception.frame import LiveFrame
 from maris_vision.perception.rectify import Rectifier
 from maris_vision.rig import SIDES, StereoRig

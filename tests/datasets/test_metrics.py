@@ -20,7 +20,7 @@ from maris_vision.datasets.metrics import (
     sequence_figures,
 )
 from maris_vision.geometry import make_T, rotation_about_axis
-from maris_vision.objects import load_object
+from maris_vision.objects.model import load_object
 
 K = np.array([[550.0, 0, 320], [0, 550.0, 240], [0, 0, 1]])
 # A square of points in the object's z = 0 plane, 1 m in front of the camera.

@@ -7,7 +7,7 @@ import trimesh
 
 from maris_vision.errors import MarisError
 from maris_vision.geometry import make_T, rotation_about_axis
-from maris_vision.objects import load_object
+from maris_vision.objects.model import load_object
 from maris_vision.paths import DEFAULT_RIG
 from maris_vision.perception.body import Body, camera_centre, fill_outline, projection
 from maris_vision.rig import StereoRig

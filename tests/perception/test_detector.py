@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from maris_vision.geometry import make_T, rotation_about_axis
-from maris_vision.objects import load_object
+from maris_vision.objects.model import load_object
 from maris_vision.paths import DEFAULT_RIG
 from maris_vision.perception.body import Body
 from maris_vision.perception.detector import Detector, DetectorParams

@@ -6,7 +6,7 @@ from scipy.spatial.transform import Rotation
 from test_refinement import PROJECTIONS, RIG, UNBIASED, _evidence, _pose  # the refinement tests' synthetic scene
 
 from maris_vision.geometry import make_T, rotation_about_axis, rotation_angle
-from maris_vision.objects import load_object
+from maris_vision.objects.model import load_object
 from maris_vision.perception.body import Body
 from maris_vision.perception.modalities.base import Measurements
 from maris_vision.perception.optimizer import Optimizer

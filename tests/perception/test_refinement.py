@@ -8,7 +8,7 @@ from scipy.linalg import expm
 
 from maris_vision.errors import MarisError
 from maris_vision.geometry import make_T, rotation_about_axis, se3_exp, skew
-from maris_vision.objects import load_object
+from maris_vision.objects.model import load_object
 from maris_vision.paths import DEFAULT_RIG
 from maris_vision.perception.body import Body, projection
 from maris_vision.perception.evidence import EvidenceImage

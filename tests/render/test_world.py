@@ -12,7 +12,7 @@ from scipy.spatial import ConvexHull
 
 from maris_vision.errors import MarisError
 from maris_vision.geometry import invert_T, make_T, rotation_about_axis
-from maris_vision.objects import load_object
+from maris_vision.objects.model import load_object
 from maris_vision.paths import UVMS_XML
 from maris_vision.render.geom_groups import FLOOR_GROUP
 from maris_vision.render.placement import PLACE_X_M, PLACE_Y_M, ObjectPlacement

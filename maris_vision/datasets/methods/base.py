@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from maris_vision.estimate import PoseEstimate
-from maris_vision.objects import ObjectModel
+from maris_vision.objects.model import ObjectModel
 from maris_vision.perception.frame import LiveFrame
 from maris_vision.rig import StereoRig
 

@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from maris_vision.datasets.methods.base import Method
 from maris_vision.estimate import PoseEstimate
 from maris_vision.geometry import invert_T, transform_points
-from maris_vision.objects import ObjectModel
+from maris_vision.objects.model import ObjectModel
 from maris_vision.perception.frame import LiveFrame
 from maris_vision.perception.rectify import Rectifier
 from maris_vision.perception.roi_stereo import semi_global_matcher

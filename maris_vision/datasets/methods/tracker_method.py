@@ -7,7 +7,7 @@ from numpy.typing import NDArray
 
 from maris_vision.datasets.methods.base import Method
 from maris_vision.estimate import PoseEstimate
-from maris_vision.objects import ObjectModel
+from maris_vision.objects.model import ObjectModel
 from maris_vision.perception.frame import LiveFrame
 from maris_vision.perception.tracker import Tracker, TrackerConfig
 from maris_vision.rig import StereoRig

@@ -1,0 +1,1 @@
+"""Object models: the model type and its loaders (model), the generated library (library)."""
