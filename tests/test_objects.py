@@ -95,7 +95,9 @@ def test_new_mesh_file_loads(tmp_path, suffix):
     assert m.mass_kg == pytest.approx(1200 * 0.2 * 0.1 * 0.05, rel=1e-6)
     assert np.allclose(m.center_of_mass, [0.3, 0, 0], atol=1e-9)
     assert np.all(np.linalg.eigvalsh(m.inertia) > 0)
-    assert symmetry_transforms(m)[0].shape == (4, 4) and len(symmetry_transforms(m)) == 1
+    # Its symmetries are found from the mesh: a box's three half turns, about its centre, not the file origin.
+    transforms = symmetry_transforms(m)
+    assert len(transforms) == 4 and all(np.allclose(T[:3, :3] @ [0.3, 0, 0] + T[:3, 3], [0.3, 0, 0]) for T in transforms)
     # Its resting pose lies it on its largest face.
     assert abs(abs(m.R_rest[2] @ [0, 0, 1]) - 1) < 1e-6
 

@@ -37,7 +37,8 @@ from numpy.typing import NDArray
 
 from maris_vision.errors import MarisError
 from maris_vision.geometry import make_T
-from maris_vision.objects.model import ContinuousSymmetry, ObjectModel, load_object
+from maris_vision.objects.model import ObjectModel, load_object
+from maris_vision.objects.symmetry import ContinuousSymmetry
 from maris_vision.perception.frame import LiveFrame
 from maris_vision.render.stereo import LIGHTING_MODES
 from maris_vision.rig import SIDES, StereoRig
