@@ -49,9 +49,3 @@ def near_square_box(difference_m: float) -> trimesh.Trimesh:
     """A 0.2 m bar with a 0.1 m x (0.1 m + difference) section: four-fold about x only if the difference is small."""
     return trimesh.creation.box(extents=(0.2, 0.1, 0.1 + difference_m))
 
-
-def fine_cylinder(faces: int = 20_000) -> trimesh.Trimesh:
-    """A cylinder with about `faces` triangles (long sides split along its length), for timing."""
-    sections = 100
-    mesh = cylinder(sections)
-    return trimesh.Trimesh(*trimesh.remesh.subdivide_to_size(mesh.vertices, mesh.faces, max_edge=0.3 / (faces / (4 * sections)) ** 0.5 * 1.5))
