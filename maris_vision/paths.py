@@ -1,4 +1,4 @@
-"""Where the project's data folders live (render/, calib/, datasets/, service/)."""
+"""Where the project's data folders live (render/, calib/, datasets/, service/, the git-ignored out/)."""
 
 from __future__ import annotations
 
@@ -16,3 +16,5 @@ WATER_DIR = RENDER_DIR / "water"
 CALIB_DIR = PROJECT_ROOT / "calib"
 DEFAULT_RIG = CALIB_DIR / "maris_stereo.yaml"
 DATASETS_DIR = PROJECT_ROOT / "datasets"
+OUT_DIR = PROJECT_ROOT / "out"  # generated, git-ignored
+PROCEDURAL_OBJECTS_DIR = OUT_DIR / "procedural_objects"  # cache of built procedural objects

@@ -1,1 +1,2 @@
-"""Object models: the model type and its loaders (model), the generated library (library)."""
+"""Object models: the model type and its loaders (model), the mesh-building helpers (meshing), the
+generated library (library) and the seeded procedural families (procedural)."""

@@ -1,0 +1,1 @@
+"""Procedural object families: seeded shapes nobody modelled, named `procedural:<family>:<seed>`."""
