@@ -66,6 +66,21 @@ def _dataset_check(args: argparse.Namespace) -> None:
     print(f"{args.dir}: OK\n{check_dataset(args.dir).text()}")
 
 
+def _matrix_generate(args: argparse.Namespace) -> None:
+    from maris_vision.datasets.matrix import generate_matrix
+
+    rendered = generate_matrix(args.matrix, args.out, workers=args.workers, ray_address=args.ray)
+    print(f"{args.out}: {rendered} scenes rendered")
+
+
+def _matrix_eval(args: argparse.Namespace) -> None:
+    from maris_vision.datasets.matrix_eval import evaluate_matrix
+
+    summary = evaluate_matrix(args.dir, args.out, method=args.method, switches=_switches(args), workers=args.workers, ray_address=args.ray)
+    small = sum(cell["too_small"] for cell in summary["cells"])
+    print(f"{args.out}: {len(summary['cells'])} cells ({small} too small to tell); report in {args.out}/report.md")
+
+
 def _eval(args: argparse.Namespace) -> None:
     from maris_vision.datasets import evaluate
 
@@ -245,6 +260,23 @@ def build_parser() -> argparse.ArgumentParser:
     check = dataset.add_parser("check", help="verify a dataset's integrity and print a summary")
     check.add_argument("dir", type=Path)
     check.set_defaults(func=_dataset_check)
+
+    matrix = sub.add_parser("matrix", help="evaluation matrices: worlds x water classes x object groups (datasets/matrix_*.yaml)")
+    matrix_sub = matrix.add_subparsers(dest="matrix_command", required=True)
+    matrix_generate = matrix_sub.add_parser("generate", help="render every cell of a matrix (resumes: finished scenes are skipped)")
+    matrix_generate.add_argument("matrix", help="matrix file, or a name under datasets/ (matrix_val, matrix_test)")
+    matrix_generate.add_argument("--out", required=True, type=Path, help="directory: one dataset per cell")
+    matrix_generate.add_argument("--workers", type=int, default=1, help="renderer processes (one per core is best)")
+    matrix_generate.add_argument("--ray", metavar="ADDRESS", help="run scenes on a Ray cluster (an address, 'auto', or 'local')")
+    matrix_generate.set_defaults(func=_matrix_generate)
+    matrix_eval = matrix_sub.add_parser("eval", help="evaluate a method on every cell of a generated matrix and report (resumes by cell)")
+    matrix_eval.add_argument("dir", type=Path, help="directory from `maris matrix generate`")
+    matrix_eval.add_argument("--out", required=True, type=Path, help="report directory")
+    matrix_eval.add_argument("--method", default="tracker", help="registered method name (tracker, icp-baseline)")
+    _add_switches(matrix_eval)
+    matrix_eval.add_argument("--workers", type=int, default=1, help="evaluation processes, scenes in parallel (one per core)")
+    matrix_eval.add_argument("--ray", metavar="ADDRESS", help="run scenes on a Ray cluster (an address, 'auto', or 'local')")
+    matrix_eval.set_defaults(func=_matrix_eval)
 
     evaluation = sub.add_parser("eval", help="run a method over a dataset as it would run live, and report")
     evaluation.add_argument("dataset", nargs="?", type=Path, help="dataset directory")

@@ -11,18 +11,19 @@ import csv
 import json
 import logging
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
 from maris_vision.datasets.bop import BopStereoDataset
+from maris_vision.datasets.cell_figures import by_water
 from maris_vision.datasets.check import DISTANCE_EDGES_M, OCCLUSION_EDGES, splits
 from maris_vision.datasets.methods import DEFAULT_METHOD, METHODS, make_method
+from maris_vision.datasets.methods.base import Method
 from maris_vision.datasets.metrics import (
     WRONG_ERROR_M,
-    FrameErrors,
     Symmetry,
     TrackedFrame,
     auc,
@@ -32,36 +33,14 @@ from maris_vision.datasets.metrics import (
     frame_errors,
     sequence_figures,
 )
+from maris_vision.datasets.records import CONFIDENT, GRASP_RANGE_M, LOCK_FRAMES, FrameRecord
 from maris_vision.errors import MarisError
 from maris_vision.estimate import PoseEstimate
 
 log = logging.getLogger(__name__)
 
-GRASP_RANGE_M = 1.2  # the grasp-ready figure of the acceptance tables counts frames within this range
 ADD_AUC_MAX_M = 0.10  # AUC of ADD(-S) up to 10 cm, as YCB-Video reports it
-CONFIDENT = 0.5  # a frame whose confidence reaches this and whose error exceeds 5 cm is "confident but wrong"
-LOCK_FRAMES = 5  # "locked from nothing within 5 frames"
 POINTS_FOR_METRICS = 2000  # model vertices used for ADD/ADD-S/MSSD/MSPD (deterministic subsample)
-
-
-@dataclass
-class FrameRecord:
-    """One evaluated frame: conditions, ground truth, the method's answer and its errors."""
-
-    scene_id: int
-    im_id: int
-    obj_id: int
-    water: str
-    lighting: str
-    time_s: float
-    distance_m: float
-    occlusion: float
-    estimated: bool
-    state: str
-    confidence: float
-    time_ms: float
-    errors: FrameErrors | None
-    T_est: list[list[float]] | None
 
 
 def _points(vertices: np.ndarray) -> np.ndarray:
@@ -74,28 +53,48 @@ def run_method(
     scenes: list[int] | None = None,
 ) -> tuple[list[FrameRecord], dict]:  # fmt: skip
     """Run a method over every finished scene (or `scenes`); returns the frame records and the dataset's context."""
-    split = one_split(dataset_dir)
-    dataset = BopStereoDataset(dataset_dir, split)
-    rig = dataset.rig()
-    models = {obj_id: dataset.model(obj_id) for obj_id in dataset.models_info()}
-    symmetries = {obj_id: Symmetry.of(model) for obj_id, model in models.items()}
+    run = SceneRun(dataset_dir)
     records: list[FrameRecord] = []
-    chosen = [s for s in dataset.scenes() if scenes is None or s in scenes]
+    chosen = [s for s in run.dataset.scenes() if scenes is None or s in scenes]
     method = make_method(method_name, switches)  # one instance: what it prepares per object is reused
     for scene_id in tqdm(chosen, desc=f"eval {method_name}", unit="scene"):
-        conditions = dataset.conditions(scene_id)
-        for n, sample in enumerate(dataset.frames(scene_id)):
+        records += run.scene(method, scene_id, None if limit is None else limit - len(records))
+        if limit is not None and len(records) >= limit:
+            break
+    return records, run.context
+
+
+class SceneRun:
+    """What running a method over a dataset's scenes needs once: the split, the rig, the models and their symmetries."""
+
+    def __init__(self, dataset_dir: Path):
+        self.split = one_split(dataset_dir)
+        self.dataset = BopStereoDataset(dataset_dir, self.split)
+        self.rig = self.dataset.rig()
+        self.models = {obj_id: self.dataset.model(obj_id) for obj_id in self.dataset.models_info()}
+        self.symmetries = {obj_id: Symmetry.of(model) for obj_id, model in self.models.items()}
+
+    @property
+    def context(self) -> dict:
+        """The dataset's context the report needs."""
+        return {"split": self.split, "rig": self.rig, "models": self.models}
+
+    def scene(self, method: Method, scene_id: int, limit: int | None = None) -> list[FrameRecord]:
+        """The method over one scene's frames in order (at most `limit` of them), from a fresh sequence."""
+        conditions = self.dataset.conditions(scene_id)
+        records: list[FrameRecord] = []
+        for n, sample in enumerate(self.dataset.frames(scene_id)):
             if limit is not None and len(records) >= limit:
-                return records, {"split": split, "rig": rig, "models": models}
+                break
             gt = sample.gt["left"][0]
-            model = models[gt.obj_id]
+            model = self.models[gt.obj_id]
             if n == 0:
-                method.start_sequence(rig, model, gt.T_cam_obj if method.needs_first_pose else None)
+                method.start_sequence(self.rig, model, gt.T_cam_obj if method.needs_first_pose else None)
             t0 = time.perf_counter()
             estimate = method.process(sample.live_frame())
             elapsed_ms = 1000 * (time.perf_counter() - t0)
-            records.append(_record(scene_id, sample, gt, model, symmetries[gt.obj_id], conditions, estimate, elapsed_ms, rig.K1))
-    return records, {"split": split, "rig": rig, "models": models}
+            records.append(_record(scene_id, sample, gt, model, self.symmetries[gt.obj_id], conditions, estimate, elapsed_ms, self.rig.K1))
+        return records
 
 
 def one_split(dataset_dir: Path) -> str:
@@ -223,17 +222,24 @@ def evaluate(
     out_dir.mkdir(parents=True, exist_ok=True)
     write_results_csv(out_dir / "results.csv", records)
     summary = {"method": label, "dataset": str(dataset_dir), "split": context["split"], **report(records)}
-    (out_dir / "report.json").write_text(json.dumps(summary, indent=2, default=_json_default))
-    (out_dir / "frames.json").write_text(json.dumps([asdict(r) for r in records], default=_json_default))
+    (out_dir / "frames.json").write_text(json.dumps([asdict(r) for r in records], default=json_default))
     # matplotlib loads only when a report is written
     from maris_vision.datasets import report_plots
 
-    plots = report_plots.write_plots(out_dir, records, BopStereoDataset(dataset_dir, context["split"]), context)
+    dataset = BopStereoDataset(dataset_dir, context["split"])
+    summary["intervals_by_water"] = by_water(records)
+    summary["worst_scenes"] = {
+        water: report_plots.worst_scene_entries([r for r in records if r.water == water], dataset, context, out_dir / "worst")
+        for water in summary["intervals_by_water"]
+    }
+    (out_dir / "report.json").write_text(json.dumps(summary, indent=2, default=json_default))
+    plots = report_plots.write_plots(out_dir, records, dataset, context)
     (out_dir / "report.md").write_text(report_plots.markdown(summary, plots))
     return summary
 
 
-def _json_default(value):
+def json_default(value):
+    """JSON for numpy values (json.dumps' `default`)."""
     if isinstance(value, float | np.floating):
         return float(value)
     if isinstance(value, np.ndarray):

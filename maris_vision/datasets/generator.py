@@ -11,9 +11,6 @@ is identical whether it is rendered first, last, alone or by another worker.
 from __future__ import annotations
 
 import logging
-import multiprocessing as mp
-from collections.abc import Iterator
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -23,6 +20,7 @@ from numpy.typing import NDArray
 from tqdm import tqdm
 
 from maris_vision.datasets import bop
+from maris_vision.datasets.parallel import run_jobs
 from maris_vision.datasets.spec import DatasetSpec, load_spec
 from maris_vision.geometry import (
     invert_T,
@@ -254,37 +252,9 @@ def generate(spec_path: str | Path, out_dir: str | Path, workers: int = 1, ray_a
     todo = [s for s in range(spec.scenes) if not bop.scene_is_done(out_dir, spec.split, s)]
     log.info("%d of %d scenes to render (%d already done)", len(todo), spec.scenes, spec.scenes - len(todo))
     progress = tqdm(total=len(todo) * spec.frames_per_scene, desc=f"dataset {spec.name}", unit="frame")
-    if ray_address is not None:
-        for frames in _on_ray(ray_address, str(spec_path), todo, str(out_dir.resolve()), workers):
-            progress.update(frames)
-    elif workers <= 1:
-        for scene_id in todo:
-            progress.update(render_scene(spec, scene_id, out_dir))
-    else:
-        # spawn: every worker opens its own GL context, which a forked copy of ours must not share.
-        with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
-            jobs = [pool.submit(_worker, str(spec_path), s, str(out_dir)) for s in todo]
-            for job in as_completed(jobs):
-                progress.update(job.result())
+    jobs = [(str(spec_path), s, str(out_dir.resolve())) for s in todo]
+    for frames in run_jobs(_worker, jobs, workers, ray_address):
+        progress.update(frames)
     progress.close()
     return len(todo)
 
-
-def _on_ray(address: str, spec_path: str, scenes: list[int], out_dir: str, workers: int) -> Iterator[int]:
-    """Render scenes as Ray tasks (one CPU each); yields frame counts as scenes finish."""
-    import ray  # only needed for --ray
-
-    started_here = not ray.is_initialized()
-    if started_here:
-        local = address == "local"
-        ray.init(address=None if local else address, num_cpus=max(workers, 1) if local else None,
-                 include_dashboard=False, log_to_driver=False)  # fmt: skip
-    try:
-        task = ray.remote(num_cpus=1, max_retries=2)(_worker)
-        pending = [task.remote(spec_path, s, out_dir) for s in scenes]
-        while pending:
-            done, pending = ray.wait(pending, num_returns=1)
-            yield ray.get(done[0])
-    finally:
-        if started_here:
-            ray.shutdown()

@@ -53,9 +53,15 @@ def load_spec(path: str | Path) -> DatasetSpec:
         raise MarisError("dataset spec not found", path)
     try:
         doc = yaml.safe_load(path.read_text())
-        spec = msgspec.convert(doc, DatasetSpec, strict=False)
     except yaml.YAMLError as exc:
         raise MarisError(f"malformed YAML: {one_line(exc)}", path) from exc
+    return spec_from_dict(doc, path)
+
+
+def spec_from_dict(doc: object, path: Path) -> DatasetSpec:
+    """Validate a spec's decoded YAML (from `path`, or a matrix cell of the matrix file `path`)."""
+    try:
+        spec = msgspec.convert(doc, DatasetSpec, strict=False)
     except msgspec.ValidationError as exc:
         raise MarisError(f"invalid spec: {exc}", path) from exc
     # Mesh paths in a spec are relative to the spec's folder; resolve them once, here.
