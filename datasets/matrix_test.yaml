@@ -8,6 +8,10 @@ waters: [clear, coastal, turbid, extreme]
 groups:  # a group is the DatasetSpec fields it sets
   library:
     objects: [pipe_orange, pipe_grey, amphora, can, box, valve_wheel, t_junction]
+  procedural:  # families the segmentation network may be trained on (other seeds: train's block)
+    procedural: {families: [lathe, extrusion, pipe_fitting, handled_box], per_family: 3}
+  unseen:  # HELD_OUT_FAMILIES: never in any training spec
+    procedural: {families: [rock, wheel], per_family: 5}
 cell:  # DatasetSpec fields every cell shares: 10 approaches of 60 frames from 2 m to 0.5 m, the arm in view
   scenes: 10
   frames_per_scene: 60

@@ -50,7 +50,7 @@ def _amphora(rng: np.random.Generator) -> tuple[NDArray, NDArray]:
 def _float(rng: np.random.Generator) -> tuple[NDArray, NDArray]:
     """A net float: a sphere or a spindle with rounded ends, symmetric about its equator."""
     r = rng.uniform(0.04, 0.15)
-    h = r * rng.uniform(1.0, 2.2)  # half length
+    h = min(r * rng.uniform(1.0, 2.2), 0.28)  # half length, the whole within the families' 60 cm
     t = np.linspace(-1.0, 1.0, 11)
     z = h * t
     radius = r * np.sqrt(np.clip(1.0 - np.abs(t) ** rng.uniform(2.0, 4.0), 0.0, 1.0))
