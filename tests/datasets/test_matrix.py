@@ -10,6 +10,7 @@ import yaml
 from maris_vision.datasets.generator import plan_scene
 from maris_vision.datasets.matrix import cell_seed, expand, generate_matrix, load_matrix
 from maris_vision.errors import MarisError
+from maris_vision.objects.procedural.registry import HELD_OUT_FAMILIES, family_of
 from maris_vision.paths import DATASETS_DIR
 
 COMMITTED = ("matrix_val", "matrix_test")
@@ -29,9 +30,15 @@ def test_a_matrix_expands_to_one_spec_per_world_water_and_group(committed):
     assert set(matrix.worlds) == {"pool", "seabed", "harbour"} and set(matrix.waters) == {"clear", "coastal", "turbid", "extreme"}
     for c in cells:
         assert c.spec.world == c.world and c.spec.water == [c.water] and c.spec.split == "val"
-        assert c.spec.objects == matrix.groups[c.group]["objects"], "a group's fields pass through to its cells"
+        group = matrix.groups[c.group]
+        if "objects" in group:
+            assert c.spec.objects == group["objects"], "a group's fields pass through to its cells"
+        else:  # a procedural draw: its families' shapes, from the val block
+            assert c.spec.procedural.families == group["procedural"]["families"]
+            assert {family_of(o) for o in c.spec.objects} == set(group["procedural"]["families"])
         assert c.spec.seed == cell_seed(matrix.seed, c.world, c.water, c.group)
         assert c.spec.arm_occlusion[1] > 0, "the arm in view"
+    assert {family_of(o) for c in cells if c.group == "unseen" for o in c.spec.objects} == set(HELD_OUT_FAMILIES)
     extreme = next(c for c in cells if c.water == "extreme")
     assert extreme.spec.distance_m == tuple(matrix.by_water["extreme"]["distance_m"])
 
