@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from pathlib import Path
 
 
@@ -17,3 +18,8 @@ class MarisError(Exception):
 def one_line(exc: BaseException) -> str:
     """An exception's message (MuJoCo's and YAML's span several lines) folded into one line."""
     return " ".join(str(exc).split())
+
+
+def plain_numbers(values: Iterable[float], digits: int = 3) -> str:
+    """Numbers as a reader writes them, "(2.000, 0.000, -2.386)": no NumPy repr (`np.float64(...)`) in a message."""
+    return "(" + ", ".join(f"{float(v):.{digits}f}" for v in values) + ")"

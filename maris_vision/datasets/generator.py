@@ -24,6 +24,7 @@ from tqdm import tqdm
 
 from maris_vision.datasets import bop
 from maris_vision.datasets.spec import DatasetSpec, load_spec
+from maris_vision.errors import MarisError
 from maris_vision.geometry import (
     invert_T,
     make_T,
@@ -31,9 +32,9 @@ from maris_vision.geometry import (
     quat_wxyz_from_matrix,
     rotation_about_axis,
 )
-from maris_vision.objects.model import load_object
+from maris_vision.objects.model import ObjectModel, load_object
 from maris_vision.render.geom_groups import OBJECT_GROUP
-from maris_vision.render.placement import ObjectPlacement
+from maris_vision.render.placement import ObjectPlacement, PlacementError
 from maris_vision.render.stereo import StereoFrame, StereoRenderer, arm_mask
 from maris_vision.render.water import load_water_class
 from maris_vision.render.world import World, build_world, make_data, set_joint_angles
@@ -45,6 +46,10 @@ log = logging.getLogger(__name__)
 TARGET_AHEAD_M = 2.0  # where the target lies ahead of the world's default vehicle pose
 HEADING_OFFSET_DEG = 15.0  # the approach heads at the target within this many degrees
 ARM_ATTEMPTS = 4  # gripper placements tried per frame before the arm is stowed
+# Worlds drawn per scene for its target: where the target does not fit at the plan's draw, the world
+# seed and heading are drawn again from the scene's seed (docs/decisions.md: "A dataset target that
+# does not fit is redrawn from the scene's seed").
+TARGET_ATTEMPTS = 20
 OPEN_FINGERS = {f"finger_{f}_j1": -0.3 for f in "abc"} | {f"finger_{f}_j2": 0.3 for f in "abc"}
 
 
@@ -109,9 +114,7 @@ class SceneRenderer:
     def __init__(self, spec: DatasetSpec, plan: ScenePlan):
         self.spec, self.plan = spec, plan
         self.object = load_object(plan.object_name)
-        heading = np.deg2rad(float(np.random.default_rng([spec.seed, plan.scene_id, 1]).uniform(-180, 180)))
-        placement = ObjectPlacement(self.object, ahead=(TARGET_AHEAD_M, 0.0, heading))
-        self.world: World = build_world(spec.world, objects=[placement], seed=plan.world_seed)
+        self.world: World = target_world(spec, plan, self.object)
         self.data = make_data(self.world)
         self.robot = UVMSModel(self.world.robot_xml)
         self.rig = rig_from_model(self.world.robot_xml)
@@ -187,6 +190,30 @@ class SceneRenderer:
                 "occlusion": float(occlusion),
             }
         return truth
+
+
+def target_world(spec: DatasetSpec, plan: ScenePlan, target: ObjectModel) -> World:
+    """The scene's world with its target `TARGET_AHEAD_M` ahead, at a seeded heading.
+
+    The plan's world seed and the heading drawn from [seed, scene, 1] come first, so every scene
+    that fits at that draw is what it always was; where the target does not fit (PlacementError),
+    both are drawn again from [seed, scene, 5], at most `TARGET_ATTEMPTS` worlds in all.
+    """
+    world_seed = plan.world_seed
+    heading = float(np.deg2rad(np.random.default_rng([spec.seed, plan.scene_id, 1]).uniform(-180, 180)))
+    redraws = np.random.default_rng([spec.seed, plan.scene_id, 5])
+    for attempt in range(TARGET_ATTEMPTS):
+        try:
+            return build_world(spec.world, objects=[ObjectPlacement(target, ahead=(TARGET_AHEAD_M, 0.0, heading))], seed=world_seed)
+        except PlacementError as exc:
+            last = exc
+            log.info("scene %d, world %d of %d: %s", plan.scene_id, attempt + 1, TARGET_ATTEMPTS, exc.problem)
+            world_seed, heading = int(redraws.integers(2**31)), float(redraws.uniform(-np.pi, np.pi))
+    raise MarisError(
+        f"scene {plan.scene_id}: no place for its target {plan.object_name} {TARGET_AHEAD_M:.1f} m ahead in "
+        f"{TARGET_ATTEMPTS} worlds drawn from the seed (the last: {last.problem})",
+        last.path,
+    )
 
 
 def render_scene(spec: DatasetSpec, scene_id: int, out_dir: Path) -> int:

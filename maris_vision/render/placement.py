@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import ConvexHull
 
-from maris_vision.errors import MarisError
+from maris_vision.errors import MarisError, plain_numbers
 from maris_vision.geometry import make_T, rotation_about_axis
 from maris_vision.objects.model import ObjectModel
 from maris_vision.render.geom_groups import FLOOR_GROUP
@@ -33,6 +33,14 @@ PLACE_Y_M = (-0.3, 0.3)
 PLACE_CLEARANCE_M = 0.002
 PLACE_GAP_M = 0.02  # gap between object footprints
 PLACE_ATTEMPTS = 300
+
+
+class PlacementError(MarisError):
+    """An object placed `ahead` that does not fit there: no floor under it, or it overlaps clutter or another object.
+
+    Its own type so that a caller that drew the place from a seed (the dataset generator) can draw
+    again, while a place a user gave stays an error.
+    """
 
 
 @dataclass(frozen=True, eq=False)
@@ -151,15 +159,16 @@ def _lower_onto_floor(model: ObjectModel, T: NDArray, floor: FloorProbe) -> NDAr
 
 def _fit(
     model: ObjectModel, T: NDArray, floor: FloorProbe, taken: list[NDArray]
-) -> NDArray[np.float64] | None:
-    """T lowered onto the floor, its footprint added to `taken`; None if it is not clear of them."""
+) -> tuple[NDArray[np.float64] | None, str]:
+    """(T lowered onto the floor, its footprint added to `taken`; "") or (None, why it does not fit)."""
     footprint = _footprint(model, T)
     if not _clear(footprint, taken, PLACE_GAP_M):
-        return None
+        return None, "it overlaps clutter or another object"
     T = _lower_onto_floor(model, T, floor)
-    if T is not None:
-        taken.append(footprint)
-    return T
+    if T is None:
+        return None, "no floor under all of it"
+    taken.append(footprint)
+    return T, ""
 
 
 def _given_pose(placement: ObjectPlacement, k: int, path: Path) -> NDArray[np.float64] | None:
@@ -196,18 +205,14 @@ def place_objects(
     taken = list(clutter) + [_footprint(m, T) for m, T in zip(models, poses, strict=True) if T is not None]
     for i, (model, placement) in enumerate(zip(models, placements, strict=True)):
         if placement.ahead is not None:
-            poses[i] = _fit(model, _ahead_pose(model, T_world_vehicle, placement.ahead), floor, taken)
+            poses[i], why = _fit(model, _ahead_pose(model, T_world_vehicle, placement.ahead), floor, taken)
             if poses[i] is None:
-                raise MarisError(
-                    f"object {i + 1} ({model.name}) at ahead={tuple(placement.ahead)}: no floor under it, "
-                    "or it overlaps clutter or another object",
-                    path,
-                )
+                raise PlacementError(f"object {i + 1} ({model.name}) at ahead (x, y, yaw) = {plain_numbers(placement.ahead)} m, m, rad: {why}", path)
     rng = np.random.default_rng([seed, 2])
     for i, model in enumerate(models):
         for _ in range(PLACE_ATTEMPTS if poses[i] is None else 0):
             ahead = (rng.uniform(*PLACE_X_M), rng.uniform(*PLACE_Y_M), rng.uniform(-np.pi, np.pi))
-            poses[i] = _fit(model, _ahead_pose(model, T_world_vehicle, ahead), floor, taken)
+            poses[i], _ = _fit(model, _ahead_pose(model, T_world_vehicle, ahead), floor, taken)
             if poses[i] is not None:
                 break
         if poses[i] is None:

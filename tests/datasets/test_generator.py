@@ -111,3 +111,43 @@ def test_an_object_never_seen_before_given_as_a_mesh_file(tmp_path):
     assert info.diameter_m == pytest.approx(np.hypot(0.12, 0.3), rel=1e-3)
     sample = next(dataset.frames(0))
     assert sample.gt["left"][0].visib_fract > 0.5
+
+
+# Issue 23: at seed 9002 the target of scene 3 overlaps the harbour's clutter at the plan's own draw.
+HARBOUR_CLOSE = (
+    "name: harbour_close\nseed: 9002\nsplit: val\nworld: harbour\nobjects: [pipe_orange]\nwater: [extreme]\n"
+    "scenes: 4\nframes_per_scene: 1\ndistance_m: [0.4, 0.9]\n"
+)
+
+
+def test_a_target_that_collides_is_redrawn_from_the_seed(tmp_path):
+    from maris_vision.datasets import generator
+    from maris_vision.datasets.bop import BopStereoDataset
+    from maris_vision.datasets.spec import load_spec
+
+    path = tmp_path / "harbour_close.yaml"
+    path.write_text(HARBOUR_CLOSE)
+    spec = load_spec(path)
+    assert generator.render_scene(spec, 3, tmp_path / "out") == 1
+    sample = next(BopStereoDataset(tmp_path / "out", "val").frames(3))
+    assert sample.gt["left"][0].visib_fract > 0.5
+    plan = generator.plan_scene(spec, 3)
+    target = load_object("pipe_orange")
+    first, again = (generator.target_world(spec, plan, target) for _ in range(2))
+    assert first.seed != plan.world_seed  # redrawn, not the plan's world
+    assert (first.seed, first.objects[0].T_world_obj.tolist()) == (again.seed, again.objects[0].T_world_obj.tolist())
+
+
+def test_a_target_that_never_fits_names_the_scene_in_plain_numbers(tmp_path, monkeypatch):
+    from maris_vision.datasets import generator
+    from maris_vision.datasets.spec import load_spec
+
+    path = tmp_path / "harbour_close.yaml"
+    path.write_text(HARBOUR_CLOSE)
+    spec = load_spec(path)
+    monkeypatch.setattr(generator, "TARGET_ATTEMPTS", 3)
+    monkeypatch.setattr(generator, "TARGET_AHEAD_M", 40.0)  # beyond the harbour's floor
+    with pytest.raises(MarisError, match=r"scene 3: no place for its target pipe_orange 40.0 m ahead in 3 worlds") as err:
+        generator.target_world(spec, generator.plan_scene(spec, 3), load_object("pipe_orange"))
+    assert "no floor under all of it" in str(err.value) and "np." not in str(err.value)
+    assert "harbour.xml" in str(err.value)

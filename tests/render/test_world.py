@@ -15,7 +15,7 @@ from maris_vision.geometry import invert_T, make_T, rotation_about_axis
 from maris_vision.objects.model import load_object
 from maris_vision.paths import UVMS_XML
 from maris_vision.render.geom_groups import FLOOR_GROUP
-from maris_vision.render.placement import PLACE_X_M, PLACE_Y_M, ObjectPlacement
+from maris_vision.render.placement import PLACE_X_M, PLACE_Y_M, ObjectPlacement, PlacementError
 from maris_vision.render.scene import DEFAULT_TARGET_XY_YAW, build_default_world
 from maris_vision.render.scenery import KEEP_OUT_X_M, KEEP_OUT_Y_M
 from maris_vision.render.world import build_world, list_worlds, make_data
@@ -159,6 +159,13 @@ def test_ahead_placement_is_in_the_vehicle_heading_frame():
     assert np.allclose(local[:3, :3], rotation_about_axis([0, 0, 1], 0.3) @ pipe.model.R_rest)
     with pytest.raises(MarisError, match="ahead"):
         build_world("pool", [ObjectPlacement("box", T_world_obj=np.eye(4), ahead=(1.6, 0, 0))])
+
+
+def test_an_ahead_placement_off_the_floor_says_why_in_plain_numbers():
+    ahead = (np.float64(40.0), 0.0, np.float64(-2.3860613704956912))
+    with pytest.raises(PlacementError, match=r"object 1 \(pipe_orange\) at ahead \(x, y, yaw\) = \(40.000, 0.000, -2.386\) m, m, rad: "
+                       "no floor under all of it"):
+        build_world("pool", [ObjectPlacement("pipe_orange", ahead=ahead)])
 
 
 def _clutter_ids(model):
