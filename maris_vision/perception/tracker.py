@@ -108,7 +108,7 @@ class Tracker:
         segnet = SegnetEvidence(weights)
         self.evidence: Evidence = (FusedEvidence(segnet) if config.fuse_histograms else segnet) if config.segnet else HistogramEvidence()
         self.preprocessor = Preprocessor() if config.preprocess else None
-        modalities: list[Modality] = list(region_modalities(projections))
+        modalities: list[Modality] = list(region_modalities(projections, self.size))
         depth = None
         if config.depth:
             depth = DepthModality(self.body, rig.P1, rig.baseline_m)

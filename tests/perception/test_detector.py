@@ -63,7 +63,7 @@ class GivenStereo(FrameView):
 
 def _detections(body: Body, bleed: bool, levels: tuple[float, ...], disparity=None):
     evidence = PaintedEvidence(body, bleed)
-    modalities = region_modalities(PROJECTIONS, RegionParams(edge_bias_px=0.0))
+    modalities = region_modalities(PROJECTIONS, RIG.size, RegionParams(edge_bias_px=0.0))
     depth = DepthModality(body, RIG.P1, RIG.baseline_m) if disparity is not None else None
     optimizer = Optimizer(body, PROJECTIONS, RIG.size, modalities + ([depth] if depth else []))
     detector = Detector(body, optimizer, evidence, depth, DetectorParams(levels=levels))

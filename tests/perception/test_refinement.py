@@ -22,7 +22,7 @@ from maris_vision.rig import StereoRig
 
 RIG = StereoRig.load(DEFAULT_RIG)
 PROJECTIONS = {"left": RIG.P1, "right": RIG.P2}
-UNBIASED = region_modalities(PROJECTIONS, RegionParams(edge_bias_px=0.0))  # the synthetic evidence has no network's edge bias
+UNBIASED = region_modalities(PROJECTIONS, RIG.size, RegionParams(edge_bias_px=0.0))  # the synthetic evidence has no network's edge bias
 LEFT = UNBIASED[0]
 
 
@@ -147,7 +147,7 @@ def test_line_fits_match_the_posterior_computed_from_float64_logarithms(pipe, st
 
 def test_a_step_model_whose_likelihood_would_underflow_is_refused():
     with pytest.raises(ValueError, match="underflow"):
-        RegionModality("left", RIG.P1, RegionParams(samples=41, probability_clip=0.01))
+        RegionModality("left", RIG.P1, RIG.size, RegionParams(samples=41, probability_clip=0.01))
 
 
 def test_huber_weights_bound_the_pull_of_a_far_edge(pipe):
@@ -160,8 +160,8 @@ def test_huber_weights_bound_the_pull_of_a_far_edge(pipe):
     prob = ev.probability.copy()
     cv2.circle(prob, (int(u), int(v)), 4, 0.95, -1)
     pushed = EvidenceImage(prob, ev.x0, ev.y0, ev.masked)
-    robust = RegionModality("left", RIG.P1, RegionParams(edge_bias_px=0.0))
-    plain = RegionModality("left", RIG.P1, RegionParams(edge_bias_px=0.0, huber_samples=0.0))
+    robust = RegionModality("left", RIG.P1, RIG.size, RegionParams(edge_bias_px=0.0))
+    plain = RegionModality("left", RIG.P1, RIG.size, RegionParams(edge_bias_px=0.0, huber_samples=0.0))
     measurements, iteration = Measurements({"left": pushed}), Iteration(1.0, {"left": one})
     eq_robust, eq_plain = (m.equations(T, measurements, iteration) for m in (robust, plain))
     lines = _lines(robust, T, one, pushed, 1.0)
@@ -325,3 +325,70 @@ def test_a_new_modality_joins_the_optimizer_without_changing_it(pipe):
     assert np.linalg.norm(refined.T_rect_obj[:3, 3] - target) < 1e-3
     alone = Optimizer(pipe, PROJECTIONS, RIG.size, UNBIASED).refine(T_true, Measurements(blank))
     np.testing.assert_allclose(alone.T_rect_obj, T_true, atol=1e-9)  # blank evidence alone says nothing: the pose stays
+
+
+def _across_the_view(x: float, z: float = 0.7) -> np.ndarray:
+    """The pipe lying across the left camera's view, its axis along the image's u (a little tilted), centred at x (m)."""
+    return make_T(rotation_about_axis([0, 1, 0], np.pi / 2) @ rotation_about_axis([1, 0, 0], 0.15), [x, 0.0, z])
+
+
+def _left_end_u(body: Body, T: np.ndarray) -> float:
+    """Where the pipe's end at the left of the view projects (u, px)."""
+    ends = projection(RIG.P1, np.array([T[:3, :3] @ [0.0, 0.0, s] + T[:3, 3] for s in (-0.5, 0.5)]))
+    return float(ends[:, 0].min())
+
+
+def _end_points(modality: RegionModality, body: Body, T: np.ndarray):
+    """The contour drawn at T, and which of its points lie on the left end's rim (near the border, normal pointing off it)."""
+    contour = body.contour(T, modality.P, RIG.size)
+    return contour, np.flatnonzero((contour.uv[:, 0] < 60.0) & (contour.normals_uv[:, 0] < -0.7))
+
+
+def test_a_line_whose_edge_may_lie_off_the_image_gives_no_equations(pipe):
+    """The true end's centre 24 px off the image, the estimate's 16 px inside it: the rim's lines see object up to the border.
+
+    They say only that the edge lies somewhere beyond it, so they are dropped at every line spacing and
+    alone give no gradient and no Hessian. (Fitted with the outside as merely uninformative, they put
+    the edge at the border with a variance of about a pixel.)"""
+    T_true = _across_the_view(0.075)
+    assert -30.0 < _left_end_u(pipe, T_true) < -20.0
+    evidence = _evidence(pipe, T_true)
+    T = T_true @ make_T(np.eye(3), [0.0, 0.0, 0.05])  # 5 cm along the axis: the end back in the image
+    assert 10.0 < _left_end_u(pipe, T) < 20.0
+    contour, rim = _end_points(LEFT, pipe, T)
+    assert len(rim) >= 3
+    for step_px in (4.0, 2.0, 1.0):
+        lines = _lines(LEFT, T, contour, evidence["left"], step_px)
+        assert len(lines.index) > 100 and not np.isin(rim, lines.index).any()
+        only_rim = type(contour)(contour.points_obj[rim], contour.uv[rim], contour.normals_uv[rim], contour.silhouette)
+        equations = LEFT.equations(T, Measurements(evidence), Iteration(step_px, {"left": only_rim}))
+        assert equations.count == 0 and not equations.H.any() and not equations.g.any()
+
+
+def test_an_edge_seen_just_inside_the_border_still_counts(pipe):
+    """The end's centre 38 px inside the image, its rim 15 px: the coarse lines reach off it (40 px each way), yet the edge lies in view.
+
+    They are kept (M3T's rule, dropping every line that leaves the image, loses them), and a start
+    3 cm along the axis comes back."""
+    T_true = _across_the_view(0.15)
+    assert 30.0 < _left_end_u(pipe, T_true) < 45.0
+    evidence = _evidence(pipe, T_true)
+    contour, rim = _end_points(LEFT, pipe, T_true)
+    for step_px in (4.0, 1.0):
+        assert np.isin(rim, _lines(LEFT, T_true, contour, evidence["left"], step_px).index).all()
+    start = T_true @ make_T(np.eye(3), [0.0, 0.0, 0.03])
+    refined = Optimizer(pipe, PROJECTIONS, RIG.size, UNBIASED).refine(start, Measurements(evidence))
+    assert np.linalg.norm(refined.T_rect_obj[:3, 3] - T_true[:3, 3]) < 0.002
+
+
+def test_the_axis_variance_grows_as_the_ends_leave_the_image(pipe):
+    """The refined covariance's standard deviation along the pipe's axis: millimetres while an end is in view, a
+    metre (unconstrained) once both are off the image."""
+    axis_sd = []
+    for x in (0.15, 0.05):  # the left end's centre 38 px inside, then 44 px off the image; the right end is off it in both
+        T = _across_the_view(x)
+        refined = Optimizer(pipe, PROJECTIONS, RIG.size, UNBIASED).refine(T, Measurements(_evidence(pipe, T)))
+        cov = covariance_cam(refined.equations.H, T[:3, :3], 1.0, pipe.symmetry_axes)
+        axis = T[:3, :3] @ pipe.symmetry_axes[0]
+        axis_sd.append(float(np.sqrt(axis @ cov[:3, :3] @ axis)))
+    assert axis_sd[0] < 0.005 and axis_sd[1] > 0.5

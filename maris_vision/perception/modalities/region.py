@@ -6,6 +6,14 @@ colour histograms) is sampled along it, and a smoothed step (tanh, slope `slope_
 the samples: the posterior over the step's offset d, from prod_j [h(s_j - d) p_j + (1 - h)(1 - p_j)],
 gives the contour's displacement (its mean) and an uncertainty (its variance) that weights the
 line. Masked pixels (the arm) carry p = 0.5 and so no evidence; lines mostly masked are dropped.
+
+Where the object crosses the image border its outline is cut, not ended: it may go on outside, and
+a line whose samples inside the image are all object says only that the edge lies somewhere beyond
+them. Fitted as if the outside samples were merely uninformative, its step would pin the outline at
+the border with a confident variance. So a line's posterior is judged on the edge offsets the image
+can test: a line whose edge may well lie off the image is dropped (M3T drops every line that leaves
+the image; that also loses the edges seen just inside the border), the others are fitted over the
+offsets in view.
 """
 
 from __future__ import annotations
@@ -33,6 +41,9 @@ class RegionParams:
     probability_clip: float = 0.02  # no pixel is ever certain: bounds one pixel's vote
     variance_floor_px2: float = 0.25
     max_masked_fraction: float = 0.4
+    # A line is dropped when its posterior puts more than this share on edge offsets off the image:
+    # the edge may lie anywhere beyond the border (docs/decisions.md: "Lines at the image border").
+    max_unseen_share: float = 0.1
     # Robust (Huber) weights: a line whose edge lies farther than this many samples from the contour
     # counts as if it lay there. What no pose can explain (an arm's shadow the network calls
     # background, a notch the mask's margin leaves) would otherwise pull like any other edge.
@@ -53,13 +64,13 @@ class LineFit:
 
 
 class RegionModality(Modality):
-    """Correspondence lines on one camera's evidence (`side`, rectified projection `P`), and their normal equations."""
+    """Correspondence lines on one camera's evidence (`side`, rectified projection `P`, image `size` (w, h)), and their normal equations."""
 
-    def __init__(self, side: str, P: NDArray[np.float64], params: RegionParams = RegionParams()):
+    def __init__(self, side: str, P: NDArray[np.float64], size: tuple[int, int], params: RegionParams = RegionParams()):
         if params.probability_clip**params.samples < _SMALLEST_LIKELIHOOD:
             raise ValueError(f"a line's likelihood would underflow float32: probability_clip {params.probability_clip} "
                              f"to the power of {params.samples} samples is below {_SMALLEST_LIKELIHOOD:.0e}")  # fmt: skip
-        self.side, self.P, self.params = side, P, params
+        self.side, self.P, self.size, self.params = side, P, size, params
         n = params.samples
         self._steps = np.arange(n) - (n - 1) / 2.0
         self._offsets = np.arange(params.offset_margin, n - params.offset_margin)
@@ -71,11 +82,18 @@ class RegionModality(Modality):
         if len(uv) == 0:  # the body projects outside the image: no lines
             return LineFit(np.zeros(0, np.int64), np.zeros(0), np.zeros(0))
         along = self._steps * step_px  # each sample's distance from the contour point
-        mapx = (uv[:, :1] + along * normals[:, :1] - evidence.x0).astype(np.float32)
-        mapy = (uv[:, 1:] + along * normals[:, 1:] - evidence.y0).astype(np.float32)
+        u = uv[:, :1] + along * normals[:, :1]
+        v = uv[:, 1:] + along * normals[:, 1:]
+        w, h_img = self.size
+        on_image = (u >= 0.0) & (u <= w - 1.0) & (v >= 0.0) & (v <= h_img - 1.0)  # (lines, samples), pixel centres
+        mapx, mapy = (u - evidence.x0).astype(np.float32), (v - evidence.y0).astype(np.float32)
+        # A sample off the image, or off the evidence's region of interest, counts as masked; off the
+        # image it reads p = 0.5 (no vote), and the edge offsets there are judged below.
         prob = cv2.remap(evidence.probability, mapx, mapy, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=UNINFORMATIVE)
         masked = cv2.remap(evidence.masked, mapx, mapy, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=1.0)
-        usable = masked.mean(axis=1) <= p.max_masked_fraction
+        prob[~on_image] = UNINFORMATIVE
+        centre = (p.samples - 1) // 2
+        usable = on_image[:, centre] & (masked.mean(axis=1) <= p.max_masked_fraction)
         prob = np.clip(prob[usable], p.probability_clip, 1.0 - p.probability_clip)
         h = self._step_model(step_px)
         # The (lines x samples x offsets) likelihoods are the modality's largest cost, so float32 and
@@ -85,12 +103,19 @@ class RegionModality(Modality):
         like = (2.0 * prob - 1.0)[:, :, None] * h[None]
         like += (1.0 - prob)[:, :, None]
         likelihood = _product_over_samples(like).astype(np.float64)
+        # An edge offset off the image is one the samples cannot test: where the posterior puts much of
+        # its mass there, the line says only that the edge lies somewhere beyond the border (the object's
+        # outline is cut there, not ended) and is dropped; otherwise its fit is over the offsets in view.
+        seen = on_image[usable][:, self._offsets]
         posterior = likelihood / likelihood.sum(axis=1, keepdims=True)
+        in_view = (posterior * ~seen).sum(axis=1) <= p.max_unseen_share
+        posterior = posterior[in_view] * seen[in_view]
+        posterior /= posterior.sum(axis=1, keepdims=True)
         d = self._steps[self._offsets] * step_px
         mean = posterior @ d
         variance = posterior @ d**2 - mean**2 + p.variance_floor_px2
         bias = p.edge_bias_px if evidence.edge_bias_px is None else evidence.edge_bias_px
-        return LineFit(np.flatnonzero(usable), mean - bias, variance)
+        return LineFit(np.flatnonzero(usable)[in_view], mean - bias, variance)
 
     def _step_model(self, step_px: float) -> NDArray[np.float32]:
         """h[sample, offset]: the smoothed step's object probability share at each sample for each edge offset."""
@@ -122,9 +147,9 @@ class RegionModality(Modality):
         return NormalEquations.from_rows(J, lines.displacement, w)
 
 
-def region_modalities(projections: dict[str, NDArray[np.float64]], params: RegionParams = RegionParams()) -> list[RegionModality]:
-    """One region modality per rectified camera (side -> 3x4 P)."""
-    return [RegionModality(side, P, params) for side, P in projections.items()]
+def region_modalities(projections: dict[str, NDArray[np.float64]], size: tuple[int, int], params: RegionParams = RegionParams()) -> list[RegionModality]:
+    """One region modality per rectified camera (side -> 3x4 P) of images `size` (w, h)."""
+    return [RegionModality(side, P, size, params) for side, P in projections.items()]
 
 
 def _product_over_samples(like: NDArray[np.float32]) -> NDArray[np.float32]:

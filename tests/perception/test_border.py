@@ -1,0 +1,91 @@
+"""The image border on a real render: a pipe at close range whose end lies off the image.
+
+Where the object crosses the border its outline is cut, not ended. The lines at the estimate's end,
+drawn just inside the border, see object up to it: they may not put the edge there, nor report the
+position along the axis as known (`modalities/region.py`).
+"""
+
+import mujoco
+import numpy as np
+import pytest
+
+from maris_vision.datasets.generator import OPEN_FINGERS, vehicle_pose_for_range
+from maris_vision.geometry import invert_T, make_T, quat_wxyz_from_matrix
+from maris_vision.objects.model import load_object
+from maris_vision.perception.body import Body, projection
+from maris_vision.perception.evidence import EvidenceImage, SegnetEvidence
+from maris_vision.perception.modalities.base import Iteration, Measurements
+from maris_vision.perception.modalities.region import region_modalities
+from maris_vision.perception.optimizer import Optimizer
+from maris_vision.perception.quality import covariance_cam
+from maris_vision.perception.rectify import Rectifier
+from maris_vision.render.placement import ObjectPlacement
+from maris_vision.render.stereo import StereoRenderer
+from maris_vision.render.water import load_water_class
+from maris_vision.render.world import build_world, make_data, set_joint_angles
+from maris_vision.rig import SIDES, rig_from_model
+from maris_vision.robot import STOWED_POSTURE
+
+
+@pytest.fixture(scope="module")
+def cut_pipe():
+    """Coastal water, the pipe lying across the view 0.7 m ahead, the camera moved 8 cm along its axis so that one end lies off
+    the left image: the rig, the pipe's true pose in the rectified left frame, and each camera's network evidence."""
+    world = build_world("pool", objects=[ObjectPlacement("pipe_orange", ahead=(2.0, 0.0, np.pi / 2))], seed=3)
+    data = make_data(world)
+    rig = rig_from_model(world.robot_xml)
+    renderer = StereoRenderer(world, load_water_class("coastal").sample(np.random.default_rng(5)), seed=11)
+    model = world.model
+    mujoco.mj_forward(model, data)
+    body = model.body(world.objects[0].body_name).id
+    T_world_obj = make_T(data.xmat[body].reshape(3, 3), data.xpos[body])
+    towards = T_world_obj[:3, 3] - world.vehicle_pose[:3, 3]
+    T_world_vehicle = vehicle_pose_for_range(T_world_obj, rig.T_vehicle_cam_left, 0.7, float(np.arctan2(towards[1], towards[0])))
+    T_world_vehicle[:3, 3] += 0.08 * T_world_obj[:3, 2]
+    q = model.jnt_qposadr[model.joint("vehicle_root").id]
+    data.qpos[q : q + 3] = T_world_vehicle[:3, 3]
+    data.qpos[q + 3 : q + 7] = quat_wxyz_from_matrix(T_world_vehicle[:3, :3])
+    set_joint_angles(model, data, dict(STOWED_POSTURE) | OPEN_FINGERS)
+    frame = renderer.render(data)
+    renderer.close()
+    T_rect_obj = make_T(rig.R1, np.zeros(3)) @ invert_T(frame.camera("left").T_world_cam) @ T_world_obj
+    rectified = Rectifier(rig).pair({side: frame.camera(side).rgb for side in SIDES})
+    segnet = SegnetEvidence()
+    evidence = {side: EvidenceImage.of(segnet.probability(side, rectified[side]), (0, 0, *rig.size), None, segnet.edge_bias_px) for side in SIDES}
+    return rig, T_rect_obj, evidence
+
+
+def _end_centre_u(T: np.ndarray, P: np.ndarray) -> float:
+    """Where the centre of the pipe's end nearer the left border projects (u, px)."""
+    ends = projection(P, np.array([T[:3, :3] @ [0.0, 0.0, s] + T[:3, 3] for s in (-0.5, 0.5)]))
+    return float(ends[:, 0].min())
+
+
+def test_the_lines_at_an_end_drawn_inside_the_border_give_no_equations(cut_pipe):
+    """The estimate 5 cm along the axis, its end back inside the image: the lines off its rim are dropped at every spacing."""
+    rig, T_true, evidence = cut_pipe
+    body = Body(load_object("pipe_orange"))
+    assert -40.0 < _end_centre_u(T_true, rig.P1) < -10.0
+    axis = T_true[:3, :3] @ body.symmetry_axes[0]
+    T = make_T(T_true[:3, :3], T_true[:3, 3] + 0.05 * np.sign(axis[0]) * axis)
+    assert 5.0 < _end_centre_u(T, rig.P1) < 30.0
+    left = region_modalities({"left": rig.P1}, rig.size)[0]
+    contour = body.contour(T, rig.P1, rig.size)
+    rim = np.flatnonzero((contour.uv[:, 0] < 60.0) & (contour.normals_uv[:, 0] < -0.7))  # pointing off the border
+    assert len(rim) >= 3
+    only_rim = type(contour)(contour.points_obj[rim], contour.uv[rim], contour.normals_uv[rim], contour.silhouette)
+    for step_px in (4.0, 2.0, 1.0):
+        equations = left.equations(T, Measurements(evidence), Iteration(step_px, {"left": only_rim}))
+        assert equations.count == 0 and not equations.H.any()
+
+
+def test_the_position_along_the_axis_is_reported_unknown_with_both_ends_off_the_image(cut_pipe):
+    """Refined from the true pose, the covariance along the axis: a metre, the unconstrained variance, where the lines at the border
+    once reported it to millimetres."""
+    rig, T_true, evidence = cut_pipe
+    body = Body(load_object("pipe_orange"))
+    projections = {"left": rig.P1, "right": rig.P2}
+    refined = Optimizer(body, projections, rig.size, region_modalities(projections, rig.size)).refine(T_true, Measurements(evidence))
+    axis = T_true[:3, :3] @ body.symmetry_axes[0]
+    cov = covariance_cam(refined.equations.H, T_true[:3, :3], 1.0, body.symmetry_axes)
+    assert np.sqrt(axis @ cov[:3, :3] @ axis) > 0.5
