@@ -80,8 +80,8 @@ def test_the_lines_at_an_end_drawn_inside_the_border_give_no_equations(cut_pipe)
 
 
 def test_the_position_along_the_axis_is_reported_unknown_with_both_ends_off_the_image(cut_pipe):
-    """Refined from the true pose, the covariance along the axis: a metre, the unconstrained variance, where the lines at the border
-    once reported it to millimetres."""
+    """Refined from the true pose, the covariance along the axis: a metre, the unconstrained variance (the lines left at the border
+    claim nothing along it)."""
     rig, T_true, evidence = cut_pipe
     body = Body(load_object("pipe_orange"))
     projections = {"left": rig.P1, "right": rig.P2}

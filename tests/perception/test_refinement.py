@@ -368,17 +368,17 @@ def test_a_line_whose_edge_may_lie_off_the_image_gives_no_equations(pipe):
 def test_an_edge_seen_just_inside_the_border_still_counts(pipe):
     """The end's centre 38 px inside the image, its rim 15 px: the coarse lines reach off it (40 px each way), yet the edge lies in view.
 
-    They are kept (M3T's rule, dropping every line that leaves the image, loses them), and a start
-    3 cm along the axis comes back."""
+    They are kept (M3T's rule, dropping every line that leaves the image, loses them, and the start 3 cm
+    along the axis towards the border then ends 43 mm off), and the start comes back to within a centimetre."""
     T_true = _across_the_view(0.15)
     assert 30.0 < _left_end_u(pipe, T_true) < 45.0
     evidence = _evidence(pipe, T_true)
     contour, rim = _end_points(LEFT, pipe, T_true)
     for step_px in (4.0, 1.0):
         assert np.isin(rim, _lines(LEFT, T_true, contour, evidence["left"], step_px).index).all()
-    start = T_true @ make_T(np.eye(3), [0.0, 0.0, 0.03])
+    start = T_true @ make_T(np.eye(3), [0.0, 0.0, -0.03])  # the end 24 px nearer the border
     refined = Optimizer(pipe, PROJECTIONS, RIG.size, UNBIASED).refine(start, Measurements(evidence))
-    assert np.linalg.norm(refined.T_rect_obj[:3, 3] - T_true[:3, 3]) < 0.002
+    assert np.linalg.norm(refined.T_rect_obj[:3, 3] - T_true[:3, 3]) < 0.01
 
 
 def test_the_axis_variance_grows_as_the_ends_leave_the_image(pipe):
