@@ -185,6 +185,7 @@ def _grasp(args: argparse.Namespace) -> None:
     t = summary["time_to_grasp_s"]
     mean = "-" if t["mean"] is None else f"{t['mean']:.1f} s"
     print(f"{summary['trials']} trials: success {100 * summary['success_rate']:.1f} %, mean time to grasp {mean}; "
+          f"lift and hold: {summary['in_hand_confident_wrong']} confident but wrong poses of {summary['in_hand_frames']}; "
           f"{args.out / 'summary.json'}, {args.out / 'report.md'}")  # fmt: skip
 
 
@@ -197,6 +198,7 @@ ABLATION_FLAGS = {
     "preprocess": (False, "lighting preprocessing of the ROIs (off by default: it measured worse)"),
     "depth": (True, "no stereo depth modality"),
     "remember_orientation": (True, "predict the orientation from the last estimate, not the world-frame memory"),
+    "in_hand": (True, "no in-hand mode: the object is tracked as resting while the closed gripper holds it"),
 }
 
 

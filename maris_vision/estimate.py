@@ -12,8 +12,10 @@ from typing import Literal, get_args
 import numpy as np
 from numpy.typing import NDArray
 
-TrackerState = Literal["searching", "tracking", "lost"]
-TRACKER_STATES: tuple[str, ...] = get_args(TrackerState)  # searching until a first lock, tracking, lost after repeated rejections
+TrackerState = Literal["searching", "tracking", "lost", "held"]
+# searching until a first lock, tracking, lost after repeated rejections; held while the gripper holds the object
+# (the pose follows the hand's kinematics, the confidence says how much of it was seen between the fingers).
+TRACKER_STATES: tuple[str, ...] = get_args(TrackerState)
 UNAVAILABLE = "unavailable"  # the state of an answer no tracker gave: the pose source did not answer
 
 

@@ -3,7 +3,7 @@
 Vision is slower than control and arrives late, with gaps; the object rests, so its world pose is
 the quantity to estimate. Each measurement (T_cam_left_obj at its acquisition, with the camera's
 navigation pose then) becomes a world pose; it is refused when it is not finite, stale, not
-`tracking`, under the confidence threshold, or a jump far from the estimate. Several jumps in a
+`tracking` (a `held` pose moves with the hand: not a resting object's), under the confidence threshold, or a jump far from the estimate. Several jumps in a
 row that agree with the first of them replace the estimate (the object may really be elsewhere); jumps
 that scatter are a tracker locking onto the wrong thing and do not. Accepted ones are blended in,
 the orientation after picking the symmetric equivalent nearest the estimate (the pipe's

@@ -27,5 +27,5 @@ def draw_outline(image: NDArray[np.uint8], body: Body, T_rect_obj: NDArray[np.fl
 
 
 def estimate_colour(state: str, confidence: float) -> tuple[int, int, int]:
-    """Green for a confident tracked pose, orange otherwise."""
-    return CONFIDENT if state == "tracking" and confidence >= 0.5 else UNSURE
+    """Green for a confident pose (tracked, or held in the hand), orange otherwise."""
+    return CONFIDENT if state in ("tracking", "held") and confidence >= 0.5 else UNSURE

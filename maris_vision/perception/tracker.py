@@ -11,7 +11,10 @@ state (`searching` until a first lock, `tracking`, `lost` after repeated rejecti
 confidence (`quality.py`). While tracking, the prediction's orientation comes from a world-frame
 memory of the resting object's (`orientation_memory.py`), which holds it where the evidence barely
 constrains it. A track that stays untrusted for several frames is re-checked by the detector,
-whose pose takes over only when it fits clearly better (`recheck.py`).
+whose pose takes over only when it fits clearly better (`recheck.py`). Once the gripper has closed
+on the object (the finger encoders say so), the object moves with the hand: the prediction comes
+from the hand's kinematics and the grasp offset seen at closing, the state is `held`, and the
+confidence says how much of the object shows between the fingers (`in_hand.py`).
 Bad input never raises out of `process`: it yields a `lost` estimate with a reason and leaves the
 tracker's state as it was.
 
@@ -38,6 +41,7 @@ from maris_vision.perception.body import Body
 from maris_vision.perception.detector import Detection, Detector
 from maris_vision.perception.evidence import Evidence, EvidenceImage, FusedEvidence, HistogramEvidence, SegnetEvidence
 from maris_vision.perception.frame import LiveFrame
+from maris_vision.perception.in_hand import InHand, InHandParams
 from maris_vision.perception.modalities.base import Measurements, Modality
 from maris_vision.perception.modalities.depth import DepthModality
 from maris_vision.perception.modalities.region import region_modalities
@@ -66,6 +70,7 @@ class TrackerConfig:
     preprocess: bool = False  # backscatter removal, white balance, CLAHE on the ROI: off, it measured worse (docs/benchmarks.md)
     depth: bool = True  # stereo depth on the ROI joins the region modality
     remember_orientation: bool = True  # predict the resting object's orientation from its world-frame memory
+    in_hand: bool = True  # once the gripper closes on the object, follow it with the hand (`in_hand.py`)
     roi_growth: float = 0.25  # ROI = predicted silhouette box grown by this share of its size...
     roi_pad_px: int = 12  # ...plus this many pixels
     accept_iou: float = 0.6  # below this in either camera the frame's estimate is rejected
@@ -75,6 +80,7 @@ class TrackerConfig:
     optimizer: OptimizerParams = field(default_factory=OptimizerParams)
     orientation_memory: OrientationMemoryParams = field(default_factory=OrientationMemoryParams)
     recheck: RecheckParams = field(default_factory=RecheckParams)
+    grip: InHandParams = field(default_factory=InHandParams)
 
     @classmethod
     def with_switches(cls, **switches: bool) -> TrackerConfig:
@@ -119,6 +125,7 @@ class Tracker:
         self.recheck = Recheck(self.detector, config.recheck)
         self.orientation = (OrientationMemory(self.body.symmetry_axes, config.optimizer.translation_damping, config.orientation_memory)
                             if config.remember_orientation else None)  # fmt: skip
+        self.grip = InHand(rig, self.robot, self.body, config.grip) if config.in_hand else None
         self.reset()
 
     def reset(self) -> None:
@@ -134,6 +141,8 @@ class Tracker:
         self.recheck.reset()
         if self.orientation is not None:
             self.orientation.reset()
+        if self.grip is not None:
+            self.grip.reset()
 
     def process(self, frame: LiveFrame) -> PoseEstimate:
         """One stereo frame in, one pose estimate out (never raises for bad data; an unusable frame is `refused`)."""
@@ -155,6 +164,12 @@ class Tracker:
         T_world_cam = np.asarray(frame.T_world_vehicle_nav, float) @ self.rig.T_vehicle_cam_left
         camera_motion = None if self._T_world_cam is None else invert_T(T_world_cam) @ self._T_world_cam
         self._T_world_cam = T_world_cam
+        if self.grip is not None:
+            T_held = self.grip.predict(tuple(frame.joint_names), frame.joint_angles, self._T_rect_obj if self.state == "tracking" else None)
+            if T_held is not None:
+                return self._held(frame, T_held, clock, timings)
+            if self.state == "held":  # the hand let go: track on from the last held pose, the confidence ramping up afresh
+                self.state = "tracking"
         searching = self._T_rect_obj is None or self.state == "lost" or (self.evidence.needs_pose and self.state != "tracking")
         if searching or camera_motion is None:
             view = self._view(frame, None, clock)
@@ -166,6 +181,16 @@ class Tracker:
             T_pred = make_T(R_pred, T_pred[:3, 3])
             prior = np.zeros((6, 6))
             prior[:3, :3] = rotation_information
+        view, evidence, refined = self._refine(frame, T_pred, prior, clock)
+        estimate = self._judge(refined, evidence, view, timings, fallback=T_pred)
+        clock.lap("judge")
+        if self.recheck.due(estimate):
+            return self._recheck(frame, view.masks, estimate, clock, timings)
+        return self._with_total(estimate)
+
+    def _refine(self, frame: LiveFrame, T_pred: NDArray[np.float64], prior: NDArray[np.float64] | None,
+                clock: _Clock) -> tuple[FrameView, dict[str, EvidenceImage], Refinement]:  # fmt: skip
+        """The frame's view and evidence around a predicted pose, and the pose refined from it."""
         rois, span = self.geometry.rois(T_pred), self.geometry.depth_span(T_pred)
         # Evidence that needs a pose to work at all reads the whole images; otherwise the ROIs and the band
         # around the silhouette its learning reads. The stereo sees nothing else either (object pixels only).
@@ -177,11 +202,22 @@ class Tracker:
         clock.lap("stereo")
         refined = self.optimizer.refine(T_pred, Measurements(evidence, disparity), prior=prior)
         clock.lap("refine")
-        estimate = self._judge(refined, evidence, view, timings, fallback=T_pred)
+        return view, evidence, refined
+
+    def _held(self, frame: LiveFrame, T_pred: NDArray[np.float64], clock: _Clock, timings: dict[str, float]) -> PoseEstimate:
+        """The object in the closed hand: the hand's prediction refined on what shows between the fingers, judged by `in_hand.py`.
+
+        The world-frame memories of a resting object (orientation, the confidence's ramp) start afresh: it has moved."""
+        assert self.grip is not None  # only _process calls this, with a grip
+        _, evidence, refined = self._refine(frame, T_pred, self.grip.prior, clock)
+        held = self.grip.judge(T_pred, refined, evidence)
+        self._T_rect_obj, self.state, self._rejections, self._settled = held.T_rect_obj, "held", 0, 0
+        R_cam_obj = self._T_rect_cam[:3, :3].T @ held.T_rect_obj[:3, :3]
+        self._covariance = covariance_cam(refined.equations.H + self.grip.prior, R_cam_obj, self.config.covariance_inflation, self.body.symmetry_axes)
+        if self.orientation is not None:
+            self.orientation.reset()
         clock.lap("judge")
-        if self.recheck.due(estimate):
-            return self._recheck(frame, view.masks, estimate, clock, timings)
-        return self._with_total(estimate)
+        return self._with_total(self._estimate("held", held.confidence, timings, held.reason))
 
     def _view(self, frame: LiveFrame, regions, clock: _Clock) -> FrameView:
         """The frame rectified (whole, or inside `regions`) and its arm masks, timed."""

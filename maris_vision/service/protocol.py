@@ -3,8 +3,9 @@
 Every message is one msgpack map with `schema` (the protocol version), `type` (which struct) and
 `seq`. Schema evolution: within a version, fields are only ever added, always with a default, so an
 older reader ignores them and a newer reader fills them in; anything else (a field removed,
-renamed or retyped) raises `SCHEMA`. A message whose `schema` is not `SCHEMA` is refused, by name,
-before its body is read. docs/protocol.md is the reference for clients in other languages.
+renamed or retyped) raises `SCHEMA`. A listed string's values (the pose's `state`) may grow within a
+version, each added value documented; a reader treats one it does not know as `lost`. A message
+whose `schema` is not `SCHEMA` is refused, by name, before its body is read. docs/protocol.md is the reference for clients in other languages.
 """
 
 from __future__ import annotations
@@ -70,7 +71,7 @@ class Pose(Message, tag="pose"):
     stamp_acquired_ns: int  # copied from that frame
     stamp_published_ns: int  # wall clock (Unix epoch) when sent
     object_id: str
-    state: str  # one of TRACKER_STATES (maris_vision/estimate.py)
+    state: str  # one of TRACKER_STATES (maris_vision/estimate.py); `held` added within schema 1 (docs/protocol.md)
     confidence: float  # in [0, 1]; high means a small error
     frame_id: str = "cam_left"
     position_m: list[float] | None = None  # None until the object was found once

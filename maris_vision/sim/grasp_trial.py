@@ -9,7 +9,10 @@ jitter, as a DVL/USBL filter gives), never the object's true pose.
 The judge reads only the physics: success when the object has been at least 0.2 m above where it
 lay for 5 s in a row. Also counted: joint-limit violations, contacts of the hull or arm links with
 the seabed (fingertips closing under a pipe that lies on the floor are expected and reported
-apart), and the largest roll/pitch during the approach.
+apart), and the largest roll/pitch during the approach. Every answer of the pose source is logged
+with its error against the truth (symmetries allowed for), and the answers during lift and hold that
+claim confidence (>= `CONFIDENT`) but miss the true pose by more than `IN_HAND_TOLERANCE` are counted:
+a controller would act on them.
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ from maris_vision.control.pose_filter import PoseFilter, PoseMeasurement
 from maris_vision.control.system import Y_DIM
 from maris_vision.estimate import PoseEstimate
 from maris_vision.geometry import invert_T, make_T, perturbed_pose
-from maris_vision.objects.model import ObjectModel, load_object
+from maris_vision.objects.model import ObjectModel, load_object, symmetry_transforms
 from maris_vision.perception.frame import LiveFrame
 from maris_vision.render.placement import ObjectPlacement
 from maris_vision.render.scene import DEFAULT_TARGET_XY_YAW
@@ -50,6 +53,9 @@ LIFT_SUCCESS_M = 0.2
 HOLD_SUCCESS_S = 5.0
 GRASP_OBJECTS = ("pipe_orange", "pipe_grey")  # power-graspable along their axis
 WATER_TRIAL_CLASSES = ("clear", "coastal", "turbid")
+IN_HAND_ACTIONS = ("lift", "hold", "done")  # the mission's actions with the object in the closed hand
+CONFIDENT = 0.5  # docs/protocol.md: a client acts on poses from this confidence
+IN_HAND_TOLERANCE = (0.010, 5.0)  # m, deg: a confident pose during lift and hold must be this close to the truth
 
 
 @dataclass(frozen=True)
@@ -97,6 +103,7 @@ class TrialLog:
     pose_error_mm: list[float | None] = field(default_factory=list)  # filtered estimate vs truth, in the vehicle frame
     action: list[str] = field(default_factory=list)
     activations: list[dict[str, float]] = field(default_factory=list)
+    vision: list[dict] = field(default_factory=list)  # per camera tick: t, action, state, confidence, error_mm, error_deg (None: no pose)
 
 
 @dataclass
@@ -118,6 +125,8 @@ class TrialRecord:
     vision_accepted: int = 0
     vision_refused: dict[str, int] = field(default_factory=dict)
     grasp_attempts: int = 0
+    in_hand_frames: int = 0  # camera ticks during lift and hold
+    in_hand_confident_wrong: int = 0  # of those, poses with confidence >= CONFIDENT beyond IN_HAND_TOLERANCE of the truth
     station_hold_s: float = 0.0  # time spent holding station because the poses were bad or missing
     last_fault: str = ""
     final_action: str = ""
@@ -148,6 +157,7 @@ class GraspTrial:
         self.pose_source = pose_source
         self.controller = controller_factory(self.robot, self.model_obj)
         self.filter = PoseFilter(self.model_obj)
+        self._symmetries = np.stack(symmetry_transforms(self.model_obj, n_continuous=360))
         self._nav_bias = rng.normal(0.0, 1.0, 6) * np.r_[[spec.nav_noise_m] * 3, [np.deg2rad(spec.nav_noise_deg)] * 3]
         self._nav_rng = np.random.default_rng([spec.seed, spec.index, 62])
         self._ids()
@@ -235,7 +245,7 @@ class GraspTrial:
             for k in range(round(spec.time_limit_s / m.opt.timestep)):
                 t = float(d.time)
                 if k % CAMERA_EVERY == 0:
-                    answer, T_world_cam = self._vision(frame_index, writer, output)
+                    answer, T_world_cam = self._vision(frame_index, writer, output, record, series)
                     frame_index += 1
                     record.vision_frames += 1
                     pending.append((t + spec.vision_latency_s, PoseMeasurement(t, T_world_cam, answer)))
@@ -280,16 +290,41 @@ class GraspTrial:
             record.reason = f"time limit {spec.time_limit_s:.0f} s reached in action {record.final_action!r}"
         return record, series
 
-    def _vision(self, index: int, writer, output) -> tuple[PoseEstimate, NDArray[np.float64]]:
-        """One camera tick: render (unless ground truth needs no images) and ask the pose source."""
+    def _vision(self, index: int, writer, output, record: TrialRecord, series: TrialLog) -> tuple[PoseEstimate, NDArray[np.float64]]:
+        """One camera tick: render (unless ground truth needs no images), ask the pose source, log its answer against the truth."""
         if self.renderer is None:
             T_cam_obj, T_world_cam = self._truth_frame()
-            return self.pose_source.answer(None, T_cam_obj), T_world_cam
-        frame, T_cam_obj, T_world_cam = self._camera_frame(index)
-        answer = self.pose_source.answer(frame, T_cam_obj)
-        if writer is not None:
-            writer.add(frame, answer, output)
+            answer = self.pose_source.answer(None, T_cam_obj)
+        else:
+            frame, T_cam_obj, T_world_cam = self._camera_frame(index)
+            answer = self.pose_source.answer(frame, T_cam_obj)
+            if writer is not None:
+                writer.add(frame, answer, output)
+        action = "" if output is None else output.action
+        error = None if answer.T_cam_left_obj is None else self.pose_error(answer.T_cam_left_obj, T_cam_obj)
+        series.vision.append({"t": round(float(self.data.time), 3), "action": action, "state": answer.state,
+                              "confidence": round(float(answer.confidence), 3),
+                              "error_mm": None if error is None else round(1e3 * error[0], 1),
+                              "error_deg": None if error is None else round(error[1], 2)})  # fmt: skip
+        if action in IN_HAND_ACTIONS:
+            record.in_hand_frames += 1
+            wrong = error is None or not np.all(np.isfinite(error)) or error[0] > IN_HAND_TOLERANCE[0] or error[1] > IN_HAND_TOLERANCE[1]
+            record.in_hand_confident_wrong += int(answer.confidence >= CONFIDENT and wrong)
         return answer, T_world_cam
+
+    def pose_error(self, T_est: NDArray[np.float64], T_true: NDArray[np.float64]) -> tuple[float, float]:
+        """(translation m, rotation deg) of an estimate against the true pose, the nearest of the object's symmetric equivalents.
+
+        A continuous symmetry is taken in 1 deg steps, so the rotation error is at most half a degree high."""
+        T_est = np.asarray(T_est, float)
+        if not np.all(np.isfinite(T_est)):
+            return float("inf"), float("inf")
+        T_equivalent = np.asarray(T_true, float) @ self._symmetries  # (n,4,4)
+        cos = (np.einsum("nji,jk->nik", T_equivalent[:, :3, :3], T_est[:3, :3]).trace(axis1=1, axis2=2) - 1.0) / 2.0
+        rotation = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+        translation = np.linalg.norm(T_equivalent[:, :3, 3] - T_est[:3, 3], axis=1)
+        best = np.lexsort((translation, rotation))[0]  # the nearest orientation, then the nearest position
+        return float(translation[best]), float(rotation[best])
 
     def _observe(self, record: TrialRecord, series: TrialLog, t: float, approach: bool, output, T_nav: NDArray[np.float64]) -> None:
         """Counters and the time series at a TPC tick (the estimate's error is relative to the vehicle, as the controller uses it)."""

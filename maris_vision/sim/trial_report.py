@@ -15,6 +15,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from maris_vision.sim.grasp_trial import CONFIDENT, IN_HAND_TOLERANCE
+
 
 def write_report(out: Path, summary: dict, results: list[dict]) -> Path:
     """Write report.md and its PNGs into `out`."""
@@ -34,6 +36,8 @@ def write_report(out: Path, summary: dict, results: list[dict]) -> Path:
         f"| joint-limit violations | {summary['joint_limit_violations']} |",
         f"| seabed collisions (hull, arm links) | {summary['seabed_collisions']} |",
         f"| largest roll/pitch during the approach | {summary['max_roll_pitch_approach_deg']:.1f} deg |",
+        f"| lift and hold: poses with confidence >= {CONFIDENT} beyond {1e3 * IN_HAND_TOLERANCE[0]:.0f} mm / {IN_HAND_TOLERANCE[1]:.0f} deg "
+        f"of the truth | {summary['in_hand_confident_wrong']} of {summary['in_hand_frames']} frames |",
         "",
         "| trial | object | water | lighting | current max | outcome | time to grasp | attempts | vision accepted / frames | reason |",
         "| ---: | --- | --- | --- | ---: | --- | ---: | ---: | ---: | --- |",

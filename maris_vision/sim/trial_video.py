@@ -1,8 +1,9 @@
 """The MP4 of a grasp trial: an external view of the vehicle and object beside the tracker's view.
 
 The tracker's view is the left camera's rectified image with the outline of the object where the
-filter believes it is (green while vision is accepted, orange when it is not), the action and the
-vision verdict written on top.
+filter believes it is (green while vision is accepted, orange when it is not), or, while the hand
+holds the object (state `held`: the filter's resting estimate no longer applies), where the tracker
+puts it; the action and the vision verdict written on top.
 """
 
 from __future__ import annotations
@@ -47,8 +48,10 @@ class TrialVideo:
         outside = self.external.render()
         view = self.rectifier.image("left", frame.rgb["left"])
         estimate = self.trial.filter.T_world_obj
-        if estimate is not None:
-            T_cam_obj = invert_T(frame.T_world_vehicle_nav @ self.trial.rig.T_vehicle_cam_left) @ estimate
+        T_cam_obj = None if estimate is None else invert_T(frame.T_world_vehicle_nav @ self.trial.rig.T_vehicle_cam_left) @ estimate
+        if answer.state == "held" and answer.T_cam_left_obj is not None:
+            T_cam_obj = answer.T_cam_left_obj
+        if T_cam_obj is not None:
             draw_outline(view, self.body, self.T_rect_cam @ T_cam_obj, self.trial.rig.P1, estimate_colour(answer.state, answer.confidence), 2)
         action = "" if output is None else output.action
         text = f"t {self.trial.data.time:5.1f} s  {action}  vision {answer.state} {answer.confidence:.2f}"

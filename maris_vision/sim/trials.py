@@ -153,7 +153,7 @@ def run_trials(trials: int, seed: int, water: str, out: Path, pose_source: str =
 
 
 def summarise(records: list[dict], pose_source: str, seed: int, water: str) -> dict:
-    """Success rate, time to grasp and the safety counters over the trials."""
+    """Success rate, time to grasp, the safety counters and the confident but wrong poses during lift and hold, over the trials."""
     times = [r["time_to_grasp_s"] for r in records if r["success"] and r["time_to_grasp_s"] is not None]
     return {
         "trials": len(records),
@@ -165,5 +165,7 @@ def summarise(records: list[dict], pose_source: str, seed: int, water: str) -> d
         "joint_limit_violations": sum(r["joint_limit_violations"] for r in records),
         "seabed_collisions": sum(r["seabed_collisions"] for r in records),
         "max_roll_pitch_approach_deg": max(r["max_roll_pitch_approach_deg"] for r in records),
+        "in_hand_frames": sum(r["in_hand_frames"] for r in records),
+        "in_hand_confident_wrong": sum(r["in_hand_confident_wrong"] for r in records),
         "records": records,
     }

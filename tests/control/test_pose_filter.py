@@ -26,6 +26,7 @@ def pipe_filter():
         (_m(1.0, None), "no pose (tracker tracking)"),
         (_m(1.0, np.full((4, 4), np.nan)), "non-finite"),
         (_m(1.0, state="lost"), "tracker lost"),
+        (_m(1.0, state="held"), "tracker held"),  # moving with the hand: not a resting object's pose, however confident
         (_m(1.0, confidence=0.2), "confidence"),
         (_m(1.0, confidence=float("nan")), "confidence"),
         (_m(-2.0), "stale"),

@@ -38,12 +38,13 @@ def test_frame_round_trip_is_lossless(encoding):
     np.testing.assert_allclose(back.T_world_vehicle_nav, frame.T_world_vehicle_nav, atol=1e-12)
 
 
-@pytest.mark.parametrize("found", [True, False])
-def test_a_pose_estimate_crosses_the_wire_and_back(found):
+@pytest.mark.parametrize("state", ["tracking", "held", "searching"])
+def test_a_pose_estimate_crosses_the_wire_and_back(state):
     """pose_message and estimate_from_message are inverses (to float rounding): pose, state, confidence, covariance, reason."""
+    found = state != "searching"
     T = make_T(rotation_about_axis([0.2, 1.0, -0.3], 0.7), [0.1, -0.2, 1.4]) if found else None
     covariance = np.diag(np.arange(1.0, 7.0)) * 1e-4
-    estimate = PoseEstimate(T, "tracking" if found else "searching", 0.8 if found else 0.0, covariance, {"refine": 3.5}, "" if found else "not yet")
+    estimate = PoseEstimate(T, state, 0.8 if found else 0.0, covariance, {"refine": 3.5}, "" if found else "not yet")
     frame = protocol.decode(protocol.encode(frame_message(_frame(), 5)), Frame)
     wire = protocol.decode(protocol.encode(pose_message(estimate, frame, 9, "pipe_orange", np.eye(4), 1.0, 2.0)), protocol.Pose)
     back = estimate_from_message(wire)

@@ -10,7 +10,7 @@ import pytest
 
 from maris_vision.estimate import PoseEstimate
 from maris_vision.sim.grasp_controller import HOLD_STATION, GraspController
-from maris_vision.sim.grasp_trial import GraspTrial, default_scene_trial, sample_trial
+from maris_vision.sim.grasp_trial import CONFIDENT, IN_HAND_ACTIONS, GraspTrial, default_scene_trial, sample_trial
 from maris_vision.sim.pose_sources import ServicePoses, TruthPoses
 from maris_vision.sim.trials import finished_trial
 
@@ -30,6 +30,9 @@ def test_truth_trials_grasp_and_stay_safe(index):
     assert record.joint_limit_violations == 0 and record.seabed_collisions == 0
     assert record.max_roll_pitch_approach_deg < 5.0
     assert max(abs(v) for rp in series.roll_pitch_deg for v in rp) < 8.0
+    # The true poses themselves, logged against the truth: lift and hold counted, nothing off.
+    assert record.in_hand_frames > 20 and record.in_hand_confident_wrong == 0
+    assert all(v["error_mm"] == 0.0 and v["error_deg"] < 0.5 for v in series.vision)
 
 
 class BrokenPoses(TruthPoses):
@@ -88,6 +91,13 @@ def test_vision_through_the_service_grasps_on_the_default_scene(tmp_path):
     assert record.success, record.reason
     assert record.vision_accepted > 0.5 * record.vision_frames
     assert record.joint_limit_violations == 0 and record.seabed_collisions == 0 and record.max_roll_pitch_approach_deg < 5.0
+    # Lift and hold: the hand holds the pipe, and every pose a client would act on is where the pipe really is.
+    in_hand = [v for v in series.vision if v["action"] in IN_HAND_ACTIONS]
+    assert record.in_hand_frames == len(in_hand) > 20
+    assert sum(v["state"] == "held" for v in in_hand) > 0.9 * len(in_hand), "the tracker did not take the object as held"
+    confident = [v for v in in_hand if v["confidence"] >= CONFIDENT]
+    assert all(v["error_mm"] <= 10.0 and v["error_deg"] <= 5.0 for v in confident), [v for v in confident if v["error_mm"] > 10.0 or v["error_deg"] > 5.0]
+    assert record.in_hand_confident_wrong == 0
 
 
 def test_grasp_command_writes_summary_and_report_and_is_deterministic(tmp_path):
