@@ -13,12 +13,15 @@ and navigation plays no part.
 
 While the grip lasts, each frame's prediction is the hand's pose times that offset. The refinement
 reads only what shows between the fingers (the arm mask already removes arm and finger pixels), held
-to the prediction by a prior, and when the evidence accepts the result (silhouette IoU, enough of
-the object visible) the offset follows it, since the object can slip in the grip. The state is
-`held`: the pose comes from the hand. The confidence says how much of the object was seen and how
-well it agreed with the hand; with too little visible to check the prediction it is 0 and the
-reason says so. Never a resting pose: the grip ends, and the tracker returns to tracking from the
-last held pose, when the fingers open (the mean proximal angle `release_travel_rad` below the grip's).
+to the prediction by a prior. The state is `held`: the pose comes from the hand. The confidence says
+how much of the object was seen and how well it agreed with the hand (a firm grip barely moves the
+object: `agree_m`, `agree_deg`, tighter than a resting track's); with too little visible to check the
+prediction it is 0 and the reason says so. The object can slip in the grip, so the offset follows the
+refined pose by `follow_gain` per frame, but only from a complete view: most of the silhouette
+visible and none of it cut by the image border (an outline the border cuts pulls a body along its
+axis, docs/decisions.md: "Orientation memory"), so a biased view never becomes the hand's belief.
+Never a resting pose: the grip ends, and the tracker returns to tracking from the last held pose,
+when the fingers open (the mean proximal angle `release_travel_rad` below the grip's).
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
 
 from maris_vision.geometry import invert_T, make_T, transform_points
 from maris_vision.perception.body import Body
@@ -46,7 +50,7 @@ class InHandParams:
 
     closing_travel_rad: float = 0.3  # every proximal this far closed from its most open angle: the hand has closed
     release_travel_rad: float = 0.15  # the proximals' mean this far open of the grip's: the hand has let go
-    settled_rad: float = 0.01  # no finger joint moved more than this since the last frame: the fingers have stopped
+    settled_rad: float = 0.03  # no finger joint moved more than this since the last frame (closing runs at 0.15): the fingers have stopped
     reach_m: float = 0.1  # the object's surface within this of the grasp frame: it is between the fingers (28 cm long)
     # Information of the hand's prediction, added to the optimizer's damping (rotation per rad^2, translation
     # per m^2; the optimizer's own 1e3 is about 2 deg and 3 cm): the grip holds the object, the view between
@@ -54,6 +58,9 @@ class InHandParams:
     prior_rotation: float = 1e4
     prior_translation: float = 1e4
     accept_iou: float = 0.6  # the visible parts' silhouette IoU, in the weaker camera, at which the evidence is believed
+    agree_m: tuple[float, float] = (0.003, 0.010)  # the refinement moved the prediction less than the first: full confidence; beyond the second: none
+    agree_deg: tuple[float, float] = (1.0, 3.0)
+    follow_gain: float = 0.2  # share of a complete view's correction the grasp offset takes on
     seen_low: float = 0.3  # share of the silhouette outside the arm mask below which nothing can be checked...
     seen_high: float = 0.6  # ...and above which the view counts as whole
 
@@ -128,9 +135,11 @@ class InHand:
             return HeldPose(predicted, 0.0, f"held: {100 * seen:.0f} % of the object visible between the fingers, pose from the hand's kinematics")
         if iou < p.accept_iou:
             return HeldPose(predicted, 0.0, f"held: silhouette IoU {iou:.2f} too low, pose from the hand's kinematics")
-        self.T_hand_obj = invert_T(self._T_rect_hand) @ refined.T_rect_obj
+        if seen >= p.seen_high and not any(_cut_by_border(refined.contours[side].silhouette) for side in SIDES):
+            self.T_hand_obj = _blend(self.T_hand_obj, invert_T(self._T_rect_hand) @ refined.T_rect_obj, p.follow_gain)
         view = float(np.clip((seen - p.seen_low) / (p.seen_high - p.seen_low), 0.0, 1.0))
-        return HeldPose(refined.T_rect_obj, confidence_from_iou(iou) * stability(predicted, refined.T_rect_obj) * view, "")
+        agreement = stability(predicted, refined.T_rect_obj, p.agree_m, p.agree_deg)
+        return HeldPose(refined.T_rect_obj, confidence_from_iou(iou) * agreement * view, "")
 
     def _hand(self, angles: dict[str, float]) -> NDArray[np.float64]:
         """The grasp frame in the rectified left frame, from the joint angles (the vehicle frame is enough)."""
@@ -144,6 +153,18 @@ class InHand:
         """The object's surface at this pose reaches within `reach_m` of the grasp frame."""
         points = transform_points(T_rect_obj, self.body.surface_points)
         return float(np.min(np.linalg.norm(points - self._T_rect_hand[:3, 3], axis=1))) <= self.params.reach_m
+
+
+def _blend(T_from: NDArray[np.float64], T_to: NDArray[np.float64], gain: float) -> NDArray[np.float64]:
+    """`T_from` moved `gain` of the way to `T_to` (rotation along the geodesic, translation on the line)."""
+    step = Rotation.from_matrix(T_from[:3, :3].T @ T_to[:3, :3]).as_rotvec()
+    R = T_from[:3, :3] @ Rotation.from_rotvec(gain * step).as_matrix()
+    return make_T(R, T_from[:3, 3] + gain * (T_to[:3, 3] - T_from[:3, 3]))
+
+
+def _cut_by_border(silhouette: NDArray[np.uint8]) -> bool:
+    """Whether the silhouette reaches the image border (part of the object lies outside the image)."""
+    return bool(silhouette[0].any() or silhouette[-1].any() or silhouette[:, 0].any() or silhouette[:, -1].any())
 
 
 def _visible_share(silhouette: NDArray[np.uint8], evidence: EvidenceImage) -> float:

@@ -107,9 +107,22 @@ def test_a_held_pose_is_believed_only_as_far_as_it_was_seen_and_agrees_with_the_
     assert seen.confidence > 0.9 and seen.reason == "" and np.allclose(seen.T_rect_obj, T_obj)
     hidden = grip.judge(T_obj, refined, _evidence(refined, 0.9))
     assert hidden.confidence == 0.0 and "visible" in hidden.reason and np.allclose(hidden.T_rect_obj, T_obj)
-    # The evidence pulls the object 3 cm along the hand: believed as the new offset (it slipped), but not trusted yet.
-    slipped = make_T(np.eye(3), [0.03, 0.0, 0.0]) @ T_obj
-    moved = grip.judge(T_obj, _refinement(body, rig, slipped), _evidence(_refinement(body, rig, slipped), 0.0))
-    assert moved.confidence == 0.0 and np.allclose(moved.T_rect_obj, slipped)
-    assert not np.allclose(grip.T_hand_obj, offset)
-    assert np.allclose(grip.predict(NAMES, angles(CLOSED, j2=0.9), None), slipped, atol=1e-9)
+    # The view pulls the pipe 2 cm along the hand: too far from the hand to trust. The metre-long pipe runs out of the
+    # image here, and a view the border cuts never moves the grasp offset (it pulls a body along its axis).
+    pulled = make_T(np.eye(3), [0.02, 0.0, 0.0]) @ T_obj
+    moved = grip.judge(T_obj, _refinement(body, rig, pulled), _evidence(_refinement(body, rig, pulled), 0.0))
+    assert moved.confidence == 0.0 and np.allclose(moved.T_rect_obj, pulled)
+    assert np.allclose(grip.T_hand_obj, offset)
+
+
+def test_a_complete_view_moves_the_grasp_offset_a_share_of_the_way(setup):
+    rig, robot, _ = setup
+    can = Body(load_object("can"))
+    grip, T_obj = InHand(rig, robot, can), in_the_hand(rig, robot)
+    close_hand(grip, T_obj)
+    slipped = make_T(np.eye(3), [0.006, 0.0, 0.0]) @ T_obj
+    refined = _refinement(can, rig, slipped)
+    answer = grip.judge(T_obj, refined, _evidence(refined, 0.0))
+    assert 0.0 < answer.confidence < 0.9, "a 6 mm correction is believed only in part"
+    gain = grip.params.follow_gain
+    assert np.allclose(grip.predict(NAMES, angles(CLOSED, j2=0.9), None)[:3, 3], T_obj[:3, 3] + gain * (slipped[:3, 3] - T_obj[:3, 3]), atol=1e-9)
