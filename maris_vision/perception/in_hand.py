@@ -139,7 +139,9 @@ class InHand:
             self.T_hand_obj = _blend(self.T_hand_obj, invert_T(self._T_rect_hand) @ refined.T_rect_obj, p.follow_gain)
         view = float(np.clip((seen - p.seen_low) / (p.seen_high - p.seen_low), 0.0, 1.0))
         agreement = stability(predicted, refined.T_rect_obj, p.agree_m, p.agree_deg)
-        return HeldPose(refined.T_rect_obj, confidence_from_iou(iou) * agreement * view, "")
+        moved_mm = 1e3 * float(np.linalg.norm(refined.T_rect_obj[:3, 3] - predicted[:3, 3]))
+        reason = "" if agreement > 0.0 else f"held: the view moves the pose {moved_mm:.0f} mm from the hand's kinematics"
+        return HeldPose(refined.T_rect_obj, confidence_from_iou(iou) * agreement * view, reason)
 
     def _hand(self, angles: dict[str, float]) -> NDArray[np.float64]:
         """The grasp frame in the rectified left frame, from the joint angles (the vehicle frame is enough)."""

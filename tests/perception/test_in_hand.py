@@ -111,7 +111,7 @@ def test_a_held_pose_is_believed_only_as_far_as_it_was_seen_and_agrees_with_the_
     # image here, and a view the border cuts never moves the grasp offset (it pulls a body along its axis).
     pulled = make_T(np.eye(3), [0.02, 0.0, 0.0]) @ T_obj
     moved = grip.judge(T_obj, _refinement(body, rig, pulled), _evidence(_refinement(body, rig, pulled), 0.0))
-    assert moved.confidence == 0.0 and np.allclose(moved.T_rect_obj, pulled)
+    assert moved.confidence == 0.0 and np.allclose(moved.T_rect_obj, pulled) and "20 mm" in moved.reason
     assert np.allclose(grip.T_hand_obj, offset)
 
 
