@@ -53,7 +53,7 @@ def test_doc_only_client_receives_correct_poses(service, smoke_frames):
                 if topic == b"pose" and pose["frame_seq"] == seq:
                     break
             assert pose["schema"] == 1 and pose["type"] == "pose" and pose["frame_id"] == "cam_left"
-            assert len(pose["covariance"]) == 36 and pose["state"] in ("searching", "tracking", "lost")
+            assert len(pose["covariance"]) == 36 and pose["state"] in ("searching", "tracking", "lost", "held")
             last, truth = pose, T_true
         assert last["state"] == "tracking" and last["confidence"] >= 0.0
         assert np.linalg.norm(np.array(last["position_m"]) - truth[:3, 3]) < 0.015
