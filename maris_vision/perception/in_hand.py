@@ -14,9 +14,13 @@ and navigation plays no part.
 While the grip lasts, each frame's prediction is the hand's pose times that offset. The refinement
 reads only what shows between the fingers (the arm mask already removes arm and finger pixels), held
 to the prediction by a prior. The state is `held`: the pose comes from the hand. The confidence says
-how much of the object was seen and how well it agreed with the hand (a firm grip barely moves the
-object: `agree_m`, `agree_deg`, tighter than a resting track's); with too little visible to check the
-prediction it is 0 and the reason says so. The object can slip in the grip, so the offset follows the
+how much of the object was seen and how well the data agreed with the hand: where the data alone
+would take the pose (the refinement's data pull, which the prior does not hide) against the
+prediction, within `agree_m`, `agree_deg` (a firm grip barely moves the object: tighter than a
+resting track's); with too little visible to check the prediction it is 0 and the reason says so.
+A hand that has closed without a grip (the tracked pose was not between the fingers) may hold the
+object all the same, where the tracker cannot place it: until it opens, `doubted` says so, and the
+tracker reports no confidence in its resting estimate. The object can slip in the grip, so the offset follows the
 refined pose by `follow_gain` per frame, but only from a complete view: most of the silhouette
 visible and none of it cut by the image border (an outline the border cuts pulls a body along its
 axis, docs/decisions.md: "Orientation memory"), so a biased view never becomes the hand's belief.
@@ -32,7 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
-from maris_vision.geometry import invert_T, make_T, transform_points
+from maris_vision.geometry import invert_T, make_T, se3_exp, transform_points
 from maris_vision.perception.body import Body
 from maris_vision.perception.evidence import EvidenceImage
 from maris_vision.perception.optimizer import Refinement
@@ -92,11 +96,17 @@ class InHand:
         self._fingers: NDArray[np.float64] | None = None  # all finger joints at the previous frame
         self._most_open: NDArray[np.float64] | None = None  # each proximal's most open angle since the hand was last open
         self._grip_j1 = 0.0
+        self._closed = False  # every proximal closing_travel_rad in from its most open angle
 
     @property
     def holding(self) -> bool:
         """Whether the hand holds the object now."""
         return self.T_hand_obj is not None
+
+    @property
+    def doubted(self) -> bool:
+        """The hand has closed (since it was last seen open) without a grip on the tracked pose: the object may be in it."""
+        return self._closed and not self.holding
 
     def predict(self, joint_names: tuple[str, ...], joint_angles: NDArray[np.float64], T_rect_obj: NDArray[np.float64] | None) -> NDArray[np.float64] | None:
         """This frame's pose of the object in the hand (rectified left frame), or None when the hand does not hold it.
@@ -114,13 +124,13 @@ class InHand:
         self._T_rect_hand = self._hand(angles)
         if self.holding:
             if float(np.mean(proximal)) <= self._grip_j1 - self.params.release_travel_rad:
-                self.T_hand_obj, self._most_open = None, proximal
+                self.T_hand_obj, self._most_open, self._closed = None, proximal, False
                 return None
             return self._T_rect_hand @ self.T_hand_obj
         first = self._most_open is None
         self._most_open = proximal if first else np.minimum(self._most_open, proximal)
-        closed = not first and bool(np.all(proximal - self._most_open >= self.params.closing_travel_rad))
-        if not (closed and settled and T_rect_obj is not None and self._between_fingers(T_rect_obj)):
+        self._closed = not first and bool(np.all(proximal - self._most_open >= self.params.closing_travel_rad))
+        if not (self._closed and settled and T_rect_obj is not None and self._between_fingers(T_rect_obj)):
             return None
         self.T_hand_obj = invert_T(self._T_rect_hand) @ T_rect_obj
         self._grip_j1 = float(np.mean(proximal))
@@ -138,9 +148,10 @@ class InHand:
         if seen >= p.seen_high and not any(_cut_by_border(refined.contours[side].silhouette) for side in SIDES):
             self.T_hand_obj = _blend(self.T_hand_obj, invert_T(self._T_rect_hand) @ refined.T_rect_obj, p.follow_gain)
         view = float(np.clip((seen - p.seen_low) / (p.seen_high - p.seen_low), 0.0, 1.0))
-        agreement = stability(predicted, refined.T_rect_obj, p.agree_m, p.agree_deg)
-        moved_mm = 1e3 * float(np.linalg.norm(refined.T_rect_obj[:3, 3] - predicted[:3, 3]))
-        reason = "" if agreement > 0.0 else f"held: the view moves the pose {moved_mm:.0f} mm from the hand's kinematics"
+        T_data = refined.T_rect_obj @ se3_exp(refined.data_pull)  # where the data alone would take it
+        agreement = stability(predicted, T_data, p.agree_m, p.agree_deg)
+        moved_mm = 1e3 * float(np.linalg.norm(T_data[:3, 3] - predicted[:3, 3]))
+        reason = "" if agreement > 0.0 else f"held: the view puts the object {moved_mm:.0f} mm from the hand's kinematics"
         return HeldPose(refined.T_rect_obj, confidence_from_iou(iou) * agreement * view, reason)
 
     def _hand(self, angles: dict[str, float]) -> NDArray[np.float64]:

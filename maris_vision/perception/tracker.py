@@ -314,6 +314,8 @@ class Tracker:
 
     def _estimate(self, state: str, confidence: float, timings: dict[str, float], reason: str = "", refused: bool = False) -> PoseEstimate:
         T = None if self._T_rect_obj is None else invert_T(self._T_rect_cam) @ self._T_rect_obj
+        if self.grip is not None and self.grip.doubted:  # the object may be in the hand, which this resting estimate ignores
+            confidence, reason = 0.0, reason or "the gripper has closed away from the tracked pose: the object may be in the hand"
         timings["total"] = sum(timings.values())
         return PoseEstimate(T, state, confidence, self._covariance.copy(), timings, reason, refused)
 

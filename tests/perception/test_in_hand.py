@@ -51,7 +51,7 @@ def test_the_grip_begins_once_the_fingers_closed_and_stopped_on_the_object_and_f
     grip, T_obj = InHand(rig, robot, body), in_the_hand(rig, robot)
     answers = close_hand(grip, T_obj)
     assert all(a is None for a in answers[:-1]), "no grip while the fingers are open or still moving"
-    assert grip.holding and np.allclose(answers[-1], T_obj)
+    assert grip.holding and not grip.doubted and np.allclose(answers[-1], T_obj)
     # The arm lifts: the object moves exactly as the hand does, whatever the tracker last believed.
     lifted = REACH + np.array([0.0, -0.3, 0.0, 0.2, 0.0, 0.1, 0.0])
     T_held = grip.predict(NAMES, angles(CLOSED, lifted, 0.9), None)
@@ -70,10 +70,12 @@ def test_no_grip_on_nothing_on_a_hand_never_seen_open_or_without_finger_encoders
     far = make_T(np.eye(3), [0.0, 0.0, 0.5]) @ T_obj
     grip = InHand(rig, robot, body)
     assert close_hand(grip, far)[-1] is None and not grip.holding, "the object is not between the fingers"
+    assert grip.doubted, "a hand closed on something the tracker cannot place: the resting estimate is in doubt"
+    assert grip.predict(NAMES, angles(OPEN), far) is None and not grip.doubted, "open again: the object rests"
     grip = InHand(rig, robot, body)
     assert close_hand(grip, None)[-1] is None and not grip.holding, "no estimate to take the offset from"
     grip = InHand(rig, robot, body)  # a dataset's fixed half-closed fingers: never a closing
-    assert all(grip.predict(NAMES, angles(0.15, j2=0.35), T_obj) is None for _ in range(5)) and not grip.holding
+    assert all(grip.predict(NAMES, angles(0.15, j2=0.35), T_obj) is None for _ in range(5)) and not grip.holding and not grip.doubted
     grip = InHand(rig, robot, body)
     close_hand(grip, T_obj)
     assert grip.holding
@@ -113,6 +115,10 @@ def test_a_held_pose_is_believed_only_as_far_as_it_was_seen_and_agrees_with_the_
     moved = grip.judge(T_obj, _refinement(body, rig, pulled), _evidence(_refinement(body, rig, pulled), 0.0))
     assert moved.confidence == 0.0 and np.allclose(moved.T_rect_obj, pulled) and "20 mm" in moved.reason
     assert np.allclose(grip.T_hand_obj, offset)
+    # The prior held the pose on the prediction, but the data alone pull 2 cm away: that is disagreement too.
+    held_back = Refinement(T_obj, NormalEquations.zero(), refined.contours, 1, np.r_[0.0, 0.0, 0.0, 0.02, 0.0, 0.0])
+    pulled_back = grip.judge(T_obj, held_back, _evidence(refined, 0.0))
+    assert pulled_back.confidence == 0.0 and "20 mm" in pulled_back.reason and np.allclose(pulled_back.T_rect_obj, T_obj)
 
 
 def test_a_complete_view_moves_the_grasp_offset_a_share_of_the_way(setup):
