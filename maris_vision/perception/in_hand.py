@@ -5,7 +5,8 @@ The robot state says when that stops: the finger encoders. The grip begins when 
 proximal joint has closed at least `closing_travel_rad` from the most open angle seen since the
 fingers were last open, and the fingers have stopped (no finger joint moved more than
 `settled_rad` since the previous frame), with the tracked object between them (its surface within
-`reach_m` of the hand's `grasp` frame). A hand seen only ever closed (a dataset's fixed posture)
+`reach_m` of the hand's `grasp` frame) at that first frame of the closed hand: an estimate made later
+may already have been dragged along by the hand, so it never starts a grip. A hand seen only ever closed (a dataset's fixed posture)
 never begins a grip. At that frame the grasp offset T_grasp_obj is recorded from the tracker's
 estimate and the hand's pose in the camera frame, which the kinematics give exactly: the cameras
 and the arm ride on the same vehicle, so the arm's joint angles place the hand in the camera frame
@@ -97,6 +98,7 @@ class InHand:
         self._most_open: NDArray[np.float64] | None = None  # each proximal's most open angle since the hand was last open
         self._grip_j1 = 0.0
         self._closed = False  # every proximal closing_travel_rad in from its most open angle
+        self._armed = False  # the hand has been seen open since its last closing: its next closing may begin a grip
 
     @property
     def holding(self) -> bool:
@@ -124,13 +126,19 @@ class InHand:
         self._T_rect_hand = self._hand(angles)
         if self.holding:
             if float(np.mean(proximal)) <= self._grip_j1 - self.params.release_travel_rad:
-                self.T_hand_obj, self._most_open, self._closed = None, proximal, False
+                self.T_hand_obj, self._most_open, self._closed, self._armed = None, proximal, False, True
                 return None
             return self._T_rect_hand @ self.T_hand_obj
         first = self._most_open is None
         self._most_open = proximal if first else np.minimum(self._most_open, proximal)
         self._closed = not first and bool(np.all(proximal - self._most_open >= self.params.closing_travel_rad))
-        if not (self._closed and settled and T_rect_obj is not None and self._between_fingers(T_rect_obj)):
+        if not self._closed:
+            self._armed = True
+            return None
+        if not (settled and self._armed):
+            return None
+        self._armed = False  # this closing's one chance: the estimate at the moment the fingers stopped
+        if T_rect_obj is None or not self._between_fingers(T_rect_obj):
             return None
         self.T_hand_obj = invert_T(self._T_rect_hand) @ T_rect_obj
         self._grip_j1 = float(np.mean(proximal))

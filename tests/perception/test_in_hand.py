@@ -71,6 +71,7 @@ def test_no_grip_on_nothing_on_a_hand_never_seen_open_or_without_finger_encoders
     grip = InHand(rig, robot, body)
     assert close_hand(grip, far)[-1] is None and not grip.holding, "the object is not between the fingers"
     assert grip.doubted, "a hand closed on something the tracker cannot place: the resting estimate is in doubt"
+    assert grip.predict(NAMES, angles(CLOSED, j2=0.9), T_obj) is None and grip.doubted, "a later estimate may have moved with the hand"
     assert grip.predict(NAMES, angles(OPEN), far) is None and not grip.doubted, "open again: the object rests"
     grip = InHand(rig, robot, body)
     assert close_hand(grip, None)[-1] is None and not grip.holding, "no estimate to take the offset from"
