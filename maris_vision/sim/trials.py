@@ -15,7 +15,7 @@ import multiprocessing as mp
 import multiprocessing.util
 from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import asdict
+from dataclasses import asdict, fields
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +25,7 @@ from maris_vision.errors import MarisError
 from maris_vision.render.water import WATER_CLASSES
 from maris_vision.sim.grasp_trial import (
     GraspTrial,
+    TrialRecord,
     TrialSpec,
     default_scene_trial,
     sample_trial,
@@ -101,7 +102,7 @@ def _on_ray(address: str, specs: list[TrialSpec], pose_source: str, out: Path, v
 
 
 def finished_trial(out: Path, spec: TrialSpec, pose_source: str) -> dict | None:
-    """The result of this very trial (same spec and pose source) left in `out` by an earlier run, or None."""
+    """The result of this very trial (same spec and pose source, every figure a record now has) left in `out` by an earlier run, or None."""
     path = Path(out) / "trials" / f"{spec.index:03d}.json"
     try:
         result = json.loads(path.read_text())
@@ -109,7 +110,8 @@ def finished_trial(out: Path, spec: TrialSpec, pose_source: str) -> dict | None:
     except (OSError, ValueError, KeyError, TypeError):  # absent, or cut short when that run was stopped
         return None
     same_spec = record.get("spec") == json.loads(json.dumps(asdict(spec)))  # through JSON: tuples become lists
-    return result if same_spec and record.get("pose_source") == pose_source else None
+    complete = {f.name for f in fields(TrialRecord)} <= set(record)  # a record of older code lacks newer figures: rerun it
+    return result if same_spec and complete and record.get("pose_source") == pose_source else None
 
 
 def run_trials(trials: int, seed: int, water: str, out: Path, pose_source: str = "service", video: bool = False,

@@ -10,7 +10,7 @@ import pytest
 
 from maris_vision.estimate import PoseEstimate
 from maris_vision.sim.grasp_controller import HOLD_STATION, GraspController
-from maris_vision.sim.grasp_trial import CONFIDENT, IN_HAND_ACTIONS, GraspTrial, default_scene_trial, sample_trial
+from maris_vision.sim.grasp_trial import CONFIDENT, IN_HAND_ACTIONS, GraspTrial, TrialRecord, default_scene_trial, sample_trial
 from maris_vision.sim.pose_sources import ServicePoses, TruthPoses
 from maris_vision.sim.trials import finished_trial
 
@@ -142,3 +142,15 @@ def test_bad_arguments_are_one_line_errors(tmp_path):
         result = subprocess.run([sys.executable, "-m", "maris_vision.cli", "grasp", "--out", str(tmp_path), *args],
                                 capture_output=True, text=True, timeout=300, check=False)  # fmt: skip
         assert result.returncode == 2 and result.stderr.startswith("maris: error:"), result.stderr
+
+
+def test_a_result_left_by_older_code_without_the_newer_figures_is_rerun(tmp_path):
+    spec = sample_trial(3, 0)
+    record = TrialRecord(spec, "truth").summary()
+    path = tmp_path / "trials" / "000.json"
+    path.parent.mkdir()
+    path.write_text(json.dumps({"record": record, "series": {}}))
+    assert finished_trial(tmp_path, spec, "truth") is not None
+    del record["in_hand_confident_wrong"]
+    path.write_text(json.dumps({"record": record, "series": {}}))
+    assert finished_trial(tmp_path, spec, "truth") is None
