@@ -94,11 +94,14 @@ class _RobotImage(msgspec.Struct):
     T_world_vehicle_true: _Vec16  # m
 
 
-class _SceneRobot(msgspec.Struct):
+class _SceneRobot(msgspec.Struct, omit_defaults=True):
     water: dict[str, Any]
     lighting: str
     # Free-form so that keys beyond _RobotImage's (a caller's extras) survive; each is checked on reading.
     images: dict[int, dict[str, Any]]
+    # Written only when given, so scenes without them keep their bytes.
+    world: str | None = None
+    randomisation: dict[str, Any] | None = None
 
 
 class _SymmetryContinuous(msgspec.Struct):
@@ -236,10 +239,21 @@ def scene_is_done(dataset_dir: str | Path, split: str, scene_id: int) -> bool:
 class SceneWriter:
     """Writes one scene: images as frames arrive, the JSON files (atomically) on `finish`."""
 
-    def __init__(self, dataset_dir: str | Path, split: str, scene_id: int, water: Mapping[str, Any], lighting: str):
+    def __init__(
+        self,
+        dataset_dir: str | Path,
+        split: str,
+        scene_id: int,
+        water: Mapping[str, Any],
+        lighting: str,
+        world: str | None = None,
+        randomisation: Mapping[str, Any] | None = None,
+    ):
         """Start the scene afresh; an unfinished one left by an earlier run is removed first.
 
-        `water` is the water's parameters (numbers or numpy arrays), `lighting` 'static' or 'dynamic'.
+        `water` is the water's parameters (numbers or numpy arrays), `lighting` 'static' or 'dynamic';
+        `world` (the scene's world, where a dataset has several) and `randomisation` (its domain
+        randomisation draw) are written when given.
         """
         if lighting not in LIGHTING_MODES:
             raise ValueError(f"lighting must be one of {LIGHTING_MODES}, not {lighting!r}")
@@ -255,6 +269,8 @@ class SceneWriter:
         self._water = msgspec.to_builtins(dict(water), enc_hook=_numpy_builtin)
         json.dumps(self._water, allow_nan=False)  # fail now, not at finish, on what JSON cannot hold
         self._lighting = lighting
+        self._world = world
+        self._randomisation = None if randomisation is None else msgspec.to_builtins(dict(randomisation), enc_hook=_numpy_builtin)
         self._camera: dict[str, dict[int, _Camera]] = {side: {} for side in SIDES}
         self._gt: dict[str, dict[int, list[_Gt]]] = {side: {} for side in SIDES}
         self._gt_info: dict[str, dict[int, list[_GtInfo]]] = {side: {} for side in SIDES}
@@ -313,7 +329,7 @@ class SceneWriter:
             _write_json(self.dir / f"scene_camera_{side}.json", self._camera[side])
             _write_json(self.dir / f"scene_gt_{side}.json", self._gt[side])
             _write_json(self.dir / f"scene_gt_info_{side}.json", self._gt_info[side])
-        _write_json(self.dir / ROBOT_FILE, _SceneRobot(self._water, self._lighting, self._robot))
+        _write_json(self.dir / ROBOT_FILE, _SceneRobot(self._water, self._lighting, self._robot, self._world, self._randomisation))
         _write_json(self.dir / DONE_FILE, _Done(len(self._robot)))
         self._finished = True
         log.info("finished scene %s (%d frames)", self.dir, len(self._robot))
@@ -481,6 +497,8 @@ class SceneConditions:
 
     water: dict[str, Any]
     lighting: str
+    world: str | None = None  # recorded where a dataset's scenes span several worlds
+    randomisation: dict[str, Any] | None = None  # the scene's domain randomisation draw, if it had one
 
 
 @dataclass
@@ -534,9 +552,9 @@ class BopStereoDataset:
         return sorted(int(name) for name in names if name.isdigit() and len(name) == 6)
 
     def conditions(self, scene_id: int) -> SceneConditions:
-        """Water parameters and lighting mode of a scene."""
+        """Water parameters, lighting mode and (where recorded) world and domain randomisation of a scene."""
         robot = _read_json(self._scene_dir(scene_id) / ROBOT_FILE, _SceneRobot)
-        return SceneConditions(robot.water, robot.lighting)
+        return SceneConditions(robot.water, robot.lighting, robot.world, robot.randomisation)
 
     def frames(self, scene_id: int) -> Iterator[StereoSample]:
         """The frames of a finished scene in image-id order, each read when it is reached."""

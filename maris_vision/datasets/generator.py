@@ -5,7 +5,9 @@ spec's range to the near end, heading at it with a seeded offset, while the arm 
 view and back, its gripper passing between the cameras and the object so that it covers part of
 the object's silhouette (never more than the spec allows: the arm is moved aside, or stowed, when
 it would). Everything in scene i is drawn from the generator seeded with [spec.seed, i], so a scene
-is identical whether it is rendered first, last, alone or by another worker.
+is identical whether it is rendered first, last, alone or by another worker. With the spec's
+`domain_randomisation` on, a scene also draws the look of its site from [spec.seed, i, 7]
+(`render.domain_randomisation`), recorded in its scene_robot.json.
 """
 
 from __future__ import annotations
@@ -31,6 +33,13 @@ from maris_vision.geometry import (
     rotation_about_axis,
 )
 from maris_vision.objects.model import ObjectModel, load_object
+from maris_vision.render.domain_randomisation import (
+    DomainRandomisation,
+    apply_to_water,
+    apply_to_world,
+    draw_randomisation,
+    vehicle_lamps,
+)
 from maris_vision.render.geom_groups import OBJECT_GROUP
 from maris_vision.render.placement import ObjectPlacement, PlacementError
 from maris_vision.render.stereo import StereoFrame, StereoRenderer, arm_mask
@@ -57,6 +66,7 @@ class ScenePlan:
 
     scene_id: int
     object_name: str
+    world: str
     water: str
     lighting: str
     world_seed: int
@@ -67,7 +77,11 @@ class ScenePlan:
 
 
 def plan_scene(spec: DatasetSpec, scene_id: int) -> ScenePlan:
-    """The seeded plan of scene `scene_id`; water and lighting cycle so every class gets its share."""
+    """The seeded plan of scene `scene_id`; water, lighting and world cycle so every combination gets its share.
+
+    Water varies fastest, then lighting, then world: any len(water) x len(lighting) x len(worlds)
+    consecutive scenes hold each combination once.
+    """
     rng = np.random.default_rng([spec.seed, scene_id])
     near, far = spec.distance_m
     n = spec.frames_per_scene
@@ -82,6 +96,7 @@ def plan_scene(spec: DatasetSpec, scene_id: int) -> ScenePlan:
         object_name=spec.objects[scene_id % len(spec.objects)],
         water=spec.water[scene_id % len(spec.water)],
         lighting=spec.lighting[(scene_id // len(spec.water)) % len(spec.lighting)],
+        world=spec.worlds[(scene_id // (len(spec.water) * len(spec.lighting))) % len(spec.worlds)],
         world_seed=int(rng.integers(2**31)),
         heading_offset_rad=float(np.deg2rad(rng.uniform(-HEADING_OFFSET_DEG, HEADING_OFFSET_DEG))),
         distances_m=np.linspace(start, end, n),
@@ -113,12 +128,21 @@ class SceneRenderer:
         self.spec, self.plan = spec, plan
         self.object = load_object(plan.object_name)
         self.world: World = target_world(spec, plan, self.object)
+        params = load_water_class(plan.water).sample(np.random.default_rng([spec.seed, plan.scene_id, 2]))
+        self.randomisation: DomainRandomisation | None = None
+        exposure = 1.0
+        if spec.domain_randomisation:
+            m = self.world.model
+            lamp_dirs = m.light_dir[vehicle_lamps(m)]
+            self.randomisation = draw_randomisation(np.random.default_rng([spec.seed, plan.scene_id, 7]), lamp_dirs)
+            apply_to_world(self.randomisation, self.world)
+            params, exposure = apply_to_water(self.randomisation, params), self.randomisation.exposure
         self.data = make_data(self.world)
         self.robot = UVMSModel(self.world.robot_xml)
         self.rig = rig_from_model(self.world.robot_xml)
-        params = load_water_class(plan.water).sample(np.random.default_rng([spec.seed, plan.scene_id, 2]))
         self.water = params
-        self.renderer = StereoRenderer(self.world, params, seed=spec.seed * 100003 + plan.scene_id, lighting=plan.lighting)
+        seed = spec.seed * 100003 + plan.scene_id
+        self.renderer = StereoRenderer(self.world, params, seed=seed, lighting=plan.lighting, exposure=exposure)
         m = self.world.model
         self._root_q = m.jnt_qposadr[m.joint("vehicle_root").id]
         self._body = m.body(self.world.objects[0].body_name).id
@@ -202,7 +226,7 @@ def target_world(spec: DatasetSpec, plan: ScenePlan, target: ObjectModel) -> Wor
     redraws = np.random.default_rng([spec.seed, plan.scene_id, 5])
     for attempt in range(TARGET_ATTEMPTS):
         try:
-            return build_world(spec.world, objects=[ObjectPlacement(target, ahead=(TARGET_AHEAD_M, 0.0, heading))], seed=world_seed)
+            return build_world(plan.world, objects=[ObjectPlacement(target, ahead=(TARGET_AHEAD_M, 0.0, heading))], seed=world_seed)
         except PlacementError as exc:
             last = exc
             log.info("scene %d, world %d of %d: %s", plan.scene_id, attempt + 1, TARGET_ATTEMPTS, exc.problem)
@@ -220,7 +244,16 @@ def render_scene(spec: DatasetSpec, scene_id: int, out_dir: Path) -> int:
     scene = SceneRenderer(spec, plan)
     rng = np.random.default_rng([spec.seed, scene_id, 4])
     bias = rng.normal(0.0, 1.0, 6) * np.r_[[spec.nav_noise_m] * 3, [np.deg2rad(spec.nav_noise_deg)] * 3]
-    writer = bop.SceneWriter(out_dir, spec.split, scene_id, water=_water_record(scene), lighting=plan.lighting)
+    writer = bop.SceneWriter(
+        out_dir,
+        spec.split,
+        scene_id,
+        water=_water_record(scene),
+        lighting=plan.lighting,
+        # A spec of one world says it; a world list's scenes each record theirs.
+        world=None if isinstance(spec.world, str) else plan.world,
+        randomisation=None if scene.randomisation is None else scene.randomisation.record(),
+    )
     try:
         for index in range(spec.frames_per_scene):
             frame, T_true, truth = scene.frame(index)

@@ -1,9 +1,10 @@
 """Dataset specs (`datasets/*.yaml`): what to render, typed and validated before any work starts.
 
-A spec names the world, the objects (library names, procedural names or mesh paths, and a
-`procedural` draw of many procedural objects), the water classes and lighting
-modes sampled per scene, the number of scenes and frames, the camera rate, the camera-to-object
-range over a sequence and the share of the object's silhouette the arm may cover. Unknown keys,
+A spec names the world (or a list of worlds the scenes cycle through), the objects (library
+names, procedural names or mesh paths, and a `procedural` draw of many procedural objects), the
+water classes and lighting modes sampled per scene, the number of scenes and frames, the camera rate, the camera-to-object
+range over a sequence, the share of the object's silhouette the arm may cover and whether each
+scene draws a domain randomisation (`render.domain_randomisation`). Unknown keys,
 wrong types, unknown names and ranges the cameras cannot satisfy are errors naming the file.
 """
 
@@ -42,7 +43,7 @@ class DatasetSpec(msgspec.Struct, forbid_unknown_fields=True, kw_only=True, froz
     """A dataset to generate; every key but `name`, `seed` and `objects` (or `procedural`) has a default.
 
     After loading, `objects` holds the procedural draw's names too (after those listed); scene i
-    shows objects[i % len(objects)].
+    shows objects[i % len(objects)]. Water, lighting and world cycle too: see `generator.plan_scene`.
     """
 
     name: str
@@ -50,7 +51,7 @@ class DatasetSpec(msgspec.Struct, forbid_unknown_fields=True, kw_only=True, froz
     objects: list[str] = msgspec.field(default_factory=list)
     procedural: ProceduralDraw | None = None
     split: str = "test"
-    world: str = "pool"
+    world: str | list[str] = "pool"
     water: list[str] = msgspec.field(default_factory=lambda: ["clear", "coastal", "turbid"])
     lighting: list[str] = msgspec.field(default_factory=lambda: ["static"])
     scenes: int = 1
@@ -60,6 +61,12 @@ class DatasetSpec(msgspec.Struct, forbid_unknown_fields=True, kw_only=True, froz
     arm_occlusion: tuple[float, float] = (0.0, 0.5)
     nav_noise_m: float = 0.02  # navigation position noise (1 sigma), as a DVL/USBL filter gives
     nav_noise_deg: float = 0.5  # navigation attitude noise (1 sigma)
+    domain_randomisation: bool = False  # per scene: floor, object finish, backscatter colour, lamps, exposure
+
+    @property
+    def worlds(self) -> list[str]:
+        """The worlds the scenes cycle through: `world`, or each world it lists."""
+        return [self.world] if isinstance(self.world, str) else list(self.world)
 
 
 def load_spec(path: str | Path) -> DatasetSpec:
@@ -149,7 +156,10 @@ def _check(spec: DatasetSpec, path: Path) -> None:
     if spec.nav_noise_m < 0 or spec.nav_noise_deg < 0:
         raise MarisError("navigation noise must be non-negative", path)
     # Names resolve now, so a typo fails before an hour of rendering, each naming its own file.
-    world_file(spec.world)
+    if not spec.worlds:
+        raise MarisError("world must name a world or list at least one", path)
+    for world in spec.worlds:
+        world_file(world)
     for water in spec.water:
         load_water_class(water)
     for obj in spec.objects:

@@ -105,13 +105,18 @@ class StereoRenderer:
         depth_below_surface_m: float = 10.0,
         msaa_samples: int = 0,
         lens_psf_sigma_px: float = 0.6,
+        exposure: float = 1.0,
     ):
-        """`msaa_samples` antialiases MuJoCo's colour pass, expensive on a software GL renderer; by
+        """`exposure` is the camera's gain on the light reaching the sensor (a longer shutter or a
+        wider aperture), applied before the sensor noise. `msaa_samples` antialiases MuJoCo's colour pass, expensive on a software GL renderer; by
         default edges are softened by the lens point-spread function instead, a Gaussian of
         `lens_psf_sigma_px`, as a real camera's optics do (docs/decisions.md: Edges softened by the
         lens PSF, not by MSAA)."""
         if lighting not in LIGHTING_MODES:
             raise ValueError(f"lighting must be one of {LIGHTING_MODES}, not {lighting!r}")
+        if not exposure > 0:
+            raise ValueError(f"exposure must be positive, got {exposure}")
+        self.exposure = exposure
         self.world, self.water, self.seed, self.lighting = world, water, seed, lighting
         self.depth_below_surface_m = depth_below_surface_m
         self.model = world.model
@@ -213,6 +218,8 @@ class StereoRenderer:
         if self.lens_psf_sigma_px > 0:
             light = cv2.GaussianBlur(light, (0, 0), self.lens_psf_sigma_px)
         light = lens.apply(light, "linear")
+        if self.exposure != 1.0:
+            light *= np.float32(self.exposure)
         if self.water is not None:
             light = self._sensor.apply(light, rng)
         return CameraFrame(

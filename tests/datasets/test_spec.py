@@ -13,7 +13,7 @@ objects: [pipe_orange]
 """
 
 
-@pytest.mark.parametrize("name", ["smoke", "train", "test"])
+@pytest.mark.parametrize("name", ["smoke", "train", "test", "train_sea", "val_sea"])
 def test_committed_specs_load(name):
     spec = load_spec(name)
     assert spec.name == name and spec.scenes >= 1
@@ -25,7 +25,7 @@ def test_defaults_and_relative_mesh_path(tmp_path):
     path.write_text(GOOD.replace("[pipe_orange]", "[pipe_orange, part.stl]"))
     spec = load_spec(path)
     assert spec.objects[1] == str(tmp_path / "part.stl")
-    assert spec.world == "pool" and spec.distance_m == (0.5, 2.0) and spec.frames_per_scene == 10
+    assert spec.world == "pool" and spec.worlds == ["pool"] and not spec.domain_randomisation and spec.distance_m == (0.5, 2.0) and spec.frames_per_scene == 10
 
 
 @pytest.mark.parametrize(
@@ -40,6 +40,9 @@ def test_defaults_and_relative_mesh_path(tmp_path):
         ("arm_occlusion: [0.5, 0.2]\n", "arm_occlusion"),
         ("lighting: [disco]\n", "unknown lighting"),
         ("world: atlantis\n", "no such world"),
+        ("world: [pool, atlantis]\n", "no such world"),
+        ("world: []\n", "list at least one"),
+        ("domain_randomisation: sometimes\n", "Expected `bool`"),
         ("frames_per_scene: 0\n", "frames_per_scene"),
     ],
 )
