@@ -38,13 +38,12 @@ from maris_vision.render.domain_randomisation import (
     apply_to_water,
     apply_to_world,
     draw_randomisation,
-    vehicle_lamps,
 )
 from maris_vision.render.geom_groups import OBJECT_GROUP
 from maris_vision.render.placement import ObjectPlacement, PlacementError
 from maris_vision.render.stereo import StereoFrame, StereoRenderer, arm_mask
 from maris_vision.render.water import load_water_class
-from maris_vision.render.world import World, build_world, make_data, set_joint_angles
+from maris_vision.render.world import World, build_world, make_data, set_joint_angles, vehicle_lamps
 from maris_vision.rig import SIDES, rig_from_model
 from maris_vision.robot import ARM_JOINTS, STOWED_POSTURE, UVMSModel
 

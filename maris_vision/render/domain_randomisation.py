@@ -23,7 +23,7 @@ from maris_vision.errors import MarisError
 from maris_vision.geometry import rotation_about_axis
 from maris_vision.objects.procedural.appearance import FINISHES
 from maris_vision.render.water import WaterParams
-from maris_vision.render.world import World
+from maris_vision.render.world import World, vehicle_lamps
 
 FLOOR_GEOM = "floor"  # the geom whose material (and its texture) is the floor's look
 
@@ -98,12 +98,6 @@ def draw_randomisation(rng: np.random.Generator, lamp_dirs: NDArray[np.float64],
         lamps=lamps,
         exposure=float(exposure),
     )
-
-
-def vehicle_lamps(model: mujoco.MjModel) -> list[int]:
-    """The model's lights mounted on the vehicle body, in model order."""
-    vehicle = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "vehicle")
-    return [i for i in range(model.nlight) if model.light_bodyid[i] == vehicle]
 
 
 def apply_to_world(draw: DomainRandomisation, world: World) -> None:

@@ -29,7 +29,7 @@ from maris_vision.render.marine_snow import SNOW_VOLUME_VEHICLE, MarineSnow, sam
 from maris_vision.render.sensor_noise import SensorNoise
 from maris_vision.render.water import WaterParams
 from maris_vision.render.water_imaging import WaterImaging
-from maris_vision.render.world import World
+from maris_vision.render.world import World, vehicle_lamps
 from maris_vision.rig import SIDES, StereoRig, rig_from_model
 from maris_vision.robot import ARM_JOINTS, FINGER_JOINTS, UVMSModel
 
@@ -135,9 +135,7 @@ class StereoRenderer:
         self._camera = CameraRenderer(self.model, width, height)
         self._camera_ids = {side: self._camera.camera_id(f"cam_{side}") for side in SIDES}
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="stereo-post")
-        self._light_ids = [
-            i for i in range(self.model.nlight) if self.model.light_bodyid[i] == self._vehicle_body
-        ]
+        self._light_ids = vehicle_lamps(self.model)
         self._light_pos0 = self.model.light_pos.copy()
         self._light_dir0 = self.model.light_dir.copy()
 

@@ -239,3 +239,8 @@ def _padded(size: Sequence[float]) -> list[float]:
     """A geom size padded to MuJoCo's three numbers."""
     return list(size) + [0.0] * (3 - len(size))
 
+
+def vehicle_lamps(model: mujoco.MjModel) -> list[int]:
+    """The model's lights mounted on the vehicle body, in model order."""
+    vehicle = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "vehicle")
+    return [i for i in range(model.nlight) if model.light_bodyid[i] == vehicle]

@@ -13,12 +13,11 @@ from maris_vision.render.domain_randomisation import (
     apply_to_water,
     apply_to_world,
     draw_randomisation,
-    vehicle_lamps,
 )
 from maris_vision.render.placement import ObjectPlacement
 from maris_vision.render.stereo import StereoRenderer
 from maris_vision.render.water import load_water_class
-from maris_vision.render.world import build_world, make_data
+from maris_vision.render.world import build_world, make_data, vehicle_lamps
 
 BEAMS = np.array([[0.64, -0.1, -0.77], [0.64, 0.1, -0.77]])
 
