@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
-from maris_vision.geometry import make_T, project_points, rotation_about_axis, rotation_angle, transform_points
+from maris_vision.geometry import make_T, rotation_about_axis, rotation_angle, transform_points
 from maris_vision.objects.model import ObjectModel, symmetry_transforms
 
 # Success criteria of the issue: RBOT's 5 cm / 5 deg, grasp-ready 10 mm / 5 deg, ADD(-S) < 0.1 d.
@@ -100,19 +100,49 @@ def add_s(T_est: NDArray, T_gt: NDArray, points: NDArray) -> float:
     return float(np.mean(distances))
 
 
+# The symmetry search first bounds every transform's maximum distance from below on a subset of the
+# points, then measures all points only for the transforms whose bound can still beat the best so far:
+# the same minimum as measuring every transform on every point, at a fraction of the work.
+_BOUND_POINTS = 64
+_SYMMETRY_BATCH = 16
+
+
+def _min_max_distance(T_est: NDArray, T_gt: NDArray, points: NDArray, symmetry: Symmetry, K: NDArray | None = None) -> float:
+    """min over the discretised symmetries S of max over the points of |x_est - x_gt(S)|, in 3-D or, given K, in pixels."""
+    points = np.asarray(points, dtype=float)
+    transforms = np.asarray(T_gt, dtype=float) @ np.asarray(symmetry.discretised, dtype=float)
+
+    def image(p: NDArray) -> NDArray:
+        if K is None:
+            return p
+        uvw = p @ np.asarray(K, dtype=float).T
+        return uvw[..., :2] / uvw[..., 2:3]
+
+    def max_distances(T: NDArray, subset: slice) -> NDArray:
+        p = points[subset]
+        x_gt = image(p @ T[:, :3, :3].transpose(0, 2, 1) + T[:, None, :3, 3])
+        return np.linalg.norm(x_est[subset] - x_gt, axis=-1).max(axis=1)
+
+    x_est = image(transform_points(T_est, points))
+    bounds = max_distances(transforms, slice(None, None, max(1, len(points) // _BOUND_POINTS)))
+    order = np.argsort(bounds, kind="stable")
+    best = np.inf
+    for start in range(0, len(order), _SYMMETRY_BATCH):
+        batch = order[start : start + _SYMMETRY_BATCH]
+        if bounds[batch[0]] >= best:
+            break
+        best = min(best, float(max_distances(transforms[batch], slice(None)).min()))
+    return best
+
+
 def mssd(T_est: NDArray, T_gt: NDArray, points: NDArray, symmetry: Symmetry = NO_SYMMETRY) -> float:
     """MSSD (BOP): maximum symmetry-aware surface distance, minimised over the symmetry transforms."""
-    p_est = transform_points(T_est, points)
-    return min(float(np.linalg.norm(p_est - transform_points(T_gt @ S, points), axis=1).max()) for S in symmetry.discretised)
+    return _min_max_distance(T_est, T_gt, points, symmetry)
 
 
 def mspd(T_est: NDArray, T_gt: NDArray, points: NDArray, K: NDArray, symmetry: Symmetry = NO_SYMMETRY) -> float:
     """MSPD (BOP): maximum symmetry-aware projection distance in pixels, minimised over the symmetries."""
-    uv_est = project_points(K, transform_points(T_est, points))
-    return min(
-        float(np.linalg.norm(uv_est - project_points(K, transform_points(T_gt @ S, points)), axis=1).max())
-        for S in symmetry.discretised
-    )
+    return _min_max_distance(T_est, T_gt, points, symmetry, K)
 
 
 @dataclass(frozen=True)

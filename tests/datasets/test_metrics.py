@@ -119,3 +119,30 @@ def test_bands_and_breakdown():
     assert [band(v, edges) for v in (0.4, 0.5, 1.2, 1.99, 2.5)] == ["< 0.5", "[0.5, 1)", "[1, 1.5)", "[1.5, 2)", ">= 2"]
     items = [("clear", 1.0), ("turbid", 0.0), ("clear", 0.0)]
     assert breakdown(items, key=lambda i: i[0], figure=lambda g: float(np.mean([i[1] for i in g]))) == {"clear": 0.5, "turbid": 0.0}
+
+
+
+def _pixels(p):
+    uvw = p @ K.T
+    return uvw[:, :2] / uvw[:, 2:3]
+
+
+@pytest.mark.parametrize("name", ["pipe_orange", "box", "t_junction"])
+def test_mssd_and_mspd_equal_the_search_over_every_symmetry_and_point(name):
+    """The bounded search gives exactly the minimum over all discretised symmetries of the maximum over all points."""
+    model = load_object(name)
+    symmetry = Symmetry.of(model)
+    points = np.asarray(model.vertices[:: max(1, len(model.vertices) // 500)], dtype=float)
+    rng = np.random.default_rng(5)
+    for spread in (0.05, 3.0):  # near the truth, and anywhere
+        T_gt = make_T(rotation_about_axis(rng.normal(size=3), rng.uniform(0, np.pi)), [0.1, -0.05, 1.5])
+        T_est = make_T(rotation_about_axis(rng.normal(size=3), spread) @ T_gt[:3, :3], T_gt[:3, 3] + rng.normal(size=3) * 0.03)
+        p_est = points @ T_est[:3, :3].T + T_est[:3, 3]
+        brute_m, brute_px = [], []
+        for S in symmetry.discretised:
+            T = T_gt @ S
+            p_gt = points @ T[:3, :3].T + T[:3, 3]
+            brute_m.append(np.linalg.norm(p_est - p_gt, axis=1).max())
+            brute_px.append(np.linalg.norm(_pixels(p_est) - _pixels(p_gt), axis=1).max())
+        assert mssd(T_est, T_gt, points, symmetry) == pytest.approx(min(brute_m), rel=1e-12)
+        assert mspd(T_est, T_gt, points, K, symmetry) == pytest.approx(min(brute_px), rel=1e-12)
