@@ -9,7 +9,10 @@ hypothesis, refined briefly from coarse to fine, and the one whose silhouette be
 evidence in both images wins (its IoU is the detection score). Given the stereo of the hypotheses'
 region, a hypothesis the stereo clearly contradicts scores less (its IoU times its agreement with
 the stereo, relative to a level of agreement that counts in full): in haze a wrongly tilted body can
-match both outlines about as well, but not the depth. When that score is too low, the same
+match both outlines about as well, but not the depth. The best coarse hypothesis's twins (its axis
+end over end, tilted the other way in depth: `hypotheses.py`) join the competition, and the few best
+distinct hypotheses are refined in full, stereo included, before the scores decide; the detection
+keeps the losers as its rivals, so the tracker knows how decisive it was. When that score is too low, the same
 is tried on the evidence's confident core (a higher probability level), which separates the object
 from a weaker bleed of probability around it; the detection names the level it was found at so
 that the tracker judges it in the same evidence.
@@ -27,6 +30,7 @@ from numpy.typing import NDArray
 from maris_vision.geometry import make_T, rotation_about_axis
 from maris_vision.perception.body import Body, Contour
 from maris_vision.perception.evidence import CoreEvidence, Evidence, EvidenceImage, raise_level
+from maris_vision.perception.hypotheses import Hypothesis, PoseDistance, decisiveness, ranked, twins
 from maris_vision.perception.modalities.base import Measurements
 from maris_vision.perception.modalities.depth import DepthModality
 from maris_vision.perception.optimizer import Optimizer, Refinement
@@ -54,14 +58,29 @@ class DetectorParams:
     # upside down (the front surfaces nearly coincide), so it must not outvote the outline there
     # (docs/decisions.md: "Detection score").
     agreement_full: float = 0.5
+    # Competing hypotheses (docs/decisions.md: "Competing hypotheses"): how many distinct ones are refined in
+    # full and scored, what sets two apart (the largest move of the body's hull, symmetries discounted, as a
+    # share of its diameter), and the score gap from which the best counts as decided.
+    keep: int = 3
+    distinct_share: float = 0.1
+    tie_margin: float = 0.05
 
 
 @dataclass(frozen=True)
 class Detection:
-    """The refined pose found from nothing and the evidence (level) it was found in, to judge it by."""
+    """The refined pose found from nothing, its score, the distinct hypotheses it beat (best first) and the
+    evidence (level) it was found in, to judge it by."""
 
     refinement: Refinement
     evidence: Evidence
+    score: float = 1.0
+    rivals: tuple[Hypothesis, ...] = ()
+    tie_margin: float = DetectorParams.tie_margin
+
+    @property
+    def decisiveness(self) -> float:
+        """In [0, 1]: how clearly it beat its best rival (0: a tie, 1: by the tie margin or more)."""
+        return decisiveness(self.score, self.rivals[0].score if self.rivals else None, self.tie_margin)
 
 
 @dataclass(frozen=True)
@@ -84,6 +103,11 @@ class Detector:
         _, _, axes = np.linalg.svd(vertices - vertices.mean(axis=0), full_matrices=False)
         self._long_axis, self._second_axis = axes[0], axes[1]
         self._symmetric_about_long = any(abs(a @ self._long_axis) > 0.95 for a in body.symmetry_axes)
+        self._distance = PoseDistance(body)
+
+    def distinct(self, T_a: NDArray[np.float64], T_b: NDArray[np.float64]) -> bool:
+        """Whether two poses are different hypotheses (not one pose, up to the body's symmetries and a small offset)."""
+        return self._distance(T_a, T_b) > self.params.distinct_share * self.body.diameter_m
 
     def detections(self, view: FrameView) -> Iterator[Detection]:
         """The best refined hypothesis at each evidence level in turn (lazily: the caller stops at one it accepts).
@@ -105,15 +129,18 @@ class Detector:
             if first_area and all(blobs[s].area > self.params.same_blob_ratio * first_area[s] for s in blobs):
                 continue  # the core is the whole blob: nothing new to try at this level
             first_area = first_area or {s: b.area for s, b in blobs.items()}
-            refined = self._best_hypothesis(evidence, blobs, view)
-            if refined is None:
+            hypotheses = self._hypotheses(evidence, blobs, view)
+            if not hypotheses:
                 continue
-            yield Detection(refined, self.evidence if level == 0.5 else CoreEvidence(self.evidence, level))
+            best, *rivals = hypotheses
+            level_evidence = self.evidence if level == 0.5 else CoreEvidence(self.evidence, level)
+            yield Detection(best.refinement, level_evidence, best.score, tuple(rivals), self.params.tie_margin)
 
-    def _best_hypothesis(self, evidence: dict[str, EvidenceImage], blobs: dict[str, Blob], view: FrameView) -> Refinement | None:
-        """Place the body from the blobs' disparity and direction, refine every orientation hypothesis, keep the best.
+    def _hypotheses(self, evidence: dict[str, EvidenceImage], blobs: dict[str, Blob], view: FrameView) -> list[Hypothesis]:
+        """Place the body from the blobs' disparity and direction, refine every orientation hypothesis briefly,
+        add the best one's twins, refine the few best distinct ones in full: those, best first.
 
-        None when every hypothesis puts part of the body at or behind the camera (blobs too close together).
+        Empty when every hypothesis puts part of the body at or behind the camera (blobs too close together).
         """
         P = self.optimizer.projections["left"]
         f, cx, cy = P[0, 0], P[0, 2], P[1, 2]
@@ -130,11 +157,21 @@ class Detector:
         outline_only = Measurements(evidence)
         coarse = [self.optimizer.refine(T, outline_only, self.params.coarse_steps_px) for T in starts if not self.optimizer.too_near_camera(T)]
         if not coarse:
-            return None
+            return []
         disparity = None if self.depth is None else view.disparity_of_poses([r.T_rect_obj for r in coarse], evidence)
-        scores = [self._score(r.T_rect_obj, r.contours, evidence, disparity) for r in coarse]
-        best = coarse[int(np.argmax(scores))]
-        return self.optimizer.refine(best.T_rect_obj, Measurements(evidence, disparity))
+        scored = [Hypothesis(r, self._score(r.T_rect_obj, r.contours, evidence, disparity)) for r in coarse]
+        if self.params.keep > 1:
+            best = max(scored, key=lambda h: h.score).refinement
+            for T in twins(best.T_rect_obj, self._long_axis, self.body.centre):
+                if not self.optimizer.too_near_camera(T):
+                    r = self.optimizer.refine(T, outline_only, self.params.coarse_steps_px)
+                    scored.append(Hypothesis(r, self._score(r.T_rect_obj, r.contours, evidence, disparity)))
+        measurements = Measurements(evidence, disparity)
+        refined = []
+        for h in ranked(scored, self.params.keep, self.distinct):
+            r = self.optimizer.refine(h.refinement.T_rect_obj, measurements)
+            refined.append(Hypothesis(r, self.score(r.T_rect_obj, evidence, disparity)))
+        return ranked(refined, self.params.keep, self.distinct)
 
     def score(self, T_rect_obj: NDArray[np.float64], evidence: dict[str, EvidenceImage], disparity: DisparityImage | None) -> float:
         """A pose's detection score in this evidence and stereo: the measure hypotheses compete by, its outline drawn at the pose."""

@@ -1,11 +1,13 @@
-"""The re-check of a doubtful track: when the detector searches afresh, and whether its pose clearly wins.
+"""The re-check of a doubtful track: when the detector searches afresh, and whether one of its poses clearly wins.
 
 A lock on a wrong pose that the outline fits nearly as well (an amphora turned end over end in
-haze) is otherwise kept for good. After a run of tracked frames whose confidence stays low, the
-detector searches the whole frame, and its pose replaces the tracked one only when it scores at
-least a floor and a margin more. Both thresholds are strict because a detection's score alone often
-favours a wrong pose over a good track; the trigger is rare for the same reason and for speed (a
-re-check costs a detection and the scoring; docs/decisions.md: "Re-check of a doubtful track").
+haze) is otherwise kept for good. Once the tracked frames' confidence has stayed mostly low, the
+detector searches the whole frame, and one of its hypotheses (its best or a rival it kept, such as
+the tracked pose's twin end over end) replaces the tracked pose only when it scores at least a floor
+and a margin more; either way the verdict says how decisive it was, which the confidence carries.
+Both thresholds are strict because a detection's score alone often favours a wrong pose over a good
+track; the trigger is rare for the same reason and for speed (a re-check costs a detection and the
+scoring; docs/decisions.md: "Re-check of a doubtful track").
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from numpy.typing import NDArray
 
 from maris_vision.estimate import PoseEstimate
 from maris_vision.perception.detector import Detection, Detector
+from maris_vision.perception.hypotheses import decisiveness
 from maris_vision.perception.view import FrameView
 
 log = logging.getLogger(__name__)
@@ -27,8 +30,14 @@ log = logging.getLogger(__name__)
 class RecheckParams:
     """When a track counts as doubtful, how long it may stay so, and what a detection must score to replace it."""
 
-    after: int = 8  # frames in a row in state `tracking` (rejected ones included) with a confidence below `below`
+    # Doubtful frames (state `tracking`, rejected ones included, confidence below `below`) count up, others
+    # count down: a re-check once the count reaches `after`. A wrong lock's confidence blips up now and then
+    # (a frame whose outline happens to fit), which must not restart the count.
+    after: int = 4
     below: float = 0.1
+    # Each re-check that leaves the track standing doubles the run the next one waits for (until a
+    # replacement or a new lock): a track that stays doubtful but right costs a few re-checks, not one every `after` frames.
+    backoff: float = 2.0
     min_score: float = 0.9  # the detection's score must reach this...
     margin: float = 0.05  # ...and beat the tracked pose's by this much
 
@@ -38,36 +47,56 @@ class Recheck:
 
     def __init__(self, detector: Detector, params: RecheckParams = RecheckParams()):
         self.detector, self.params = detector, params
-        self._doubtful = 0
+        self.reset()
 
     def reset(self) -> None:
-        """Forget the run of doubtful frames."""
+        """Forget the run of doubtful frames and the back-off (a new lock)."""
         self._doubtful = 0
+        self._wait = float(self.params.after)
 
     def due(self, estimate: PoseEstimate) -> bool:
-        """Count this frame's estimate; True (and the count restarts) once the run of doubtful frames is long enough."""
+        """Count this frame's estimate; True (and the count restarts) once the doubtful frames, less the others, are enough."""
         doubtful = estimate.state == "tracking" and estimate.confidence < self.params.below
-        self._doubtful = self._doubtful + 1 if doubtful else 0
-        if self._doubtful < self.params.after:
+        self._doubtful = self._doubtful + 1 if doubtful else max(0, self._doubtful - 1)
+        if self._doubtful < self._wait:
             return False
         self._doubtful = 0
         return True
 
-    def clearly_better(self, view: FrameView, T_tracked: NDArray[np.float64], found: Detection) -> bool:
-        """Whether the detection outscores the tracked pose by the margin and the floor.
+    def verdict(self, view: FrameView, T_tracked: NDArray[np.float64], found: Detection) -> Verdict:
+        """Whether one of the detection's hypotheses (its best, then its rivals) outscores the tracked pose by the
+        margin and the floor, and how decisively the winner beat the best distinct loser.
 
-        Both poses are scored as the detector scores its hypotheses, in one evidence image and one
-        stereo covering both, so neither gains from its own region of interest; and both on the
+        All poses are scored as the detector scores its hypotheses, in one evidence image and one
+        stereo covering them all, so none gains from its own region of interest; and each on the
         network's plain evidence and on the level the detection was found at (its core, in haze),
-        so the detection does not win only by being judged on the evidence it was fitted to."""
-        poses = [T_tracked, found.refinement.T_rect_obj]
+        the worse of the two counting, so the detection does not win only by being judged on the
+        evidence it was fitted to."""
+        poses = [T_tracked, found.refinement.T_rect_obj] + [rival.refinement.T_rect_obj for rival in found.rivals]
         rois = view.geometry.covering(poses)
+        scores = np.full(len(poses), np.inf)
         for provider in dict.fromkeys((self.detector.evidence, found.evidence)):
             shared = view.evidence(rois, provider)
             disparity = view.disparity_of_poses(poses, shared)
-            kept, detected = (self.detector.score(T, shared, disparity) for T in poses)
-            if detected < max(kept + self.params.margin, self.params.min_score):
-                log.debug("re-check: the track stands (score %.2f against the detection's %.2f)", kept, detected)
-                return False
-        log.info("re-check: the detection (score %.2f) replaces the doubtful track (%.2f)", detected, kept)
-        return True
+            scores = np.minimum(scores, [self.detector.score(T, shared, disparity) for T in poses])
+        kept, challenger = float(scores[0]), 1 + int(np.argmax(scores[1:]))
+        detected = float(scores[challenger])
+        replace = detected >= max(kept + self.params.margin, self.params.min_score) and self.detector.distinct(poses[0], poses[challenger])
+        winner = challenger if replace else 0
+        losers = [float(score) for i, score in enumerate(scores) if i != winner and self.detector.distinct(poses[i], poses[winner])]
+        sure = decisiveness(float(scores[winner]), max(losers, default=None), self.detector.params.tie_margin)
+        if replace:
+            log.info("re-check: hypothesis %d of the detection (score %.2f) replaces the doubtful track (%.2f)", challenger - 1, detected, kept)
+            return Verdict(challenger - 1, sure)
+        log.debug("re-check: the track stands (score %.2f against the detection's %.2f)", kept, detected)
+        self._wait *= self.params.backoff
+        return Verdict(None, sure)
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """A re-check's outcome: which of the detection's hypotheses replaces the track (0 its best, 1... its rivals;
+    None: the track stands), and how decisively the winner beat its best distinct rival (0 to 1)."""
+
+    replacement: int | None
+    decisiveness: float

@@ -11,7 +11,8 @@ state (`searching` until a first lock, `tracking`, `lost` after repeated rejecti
 confidence (`quality.py`). While tracking, the prediction's orientation comes from a world-frame
 memory of the resting object's (`orientation_memory.py`), which holds it where the evidence barely
 constrains it. A track that stays untrusted for several frames is re-checked by the detector,
-whose pose takes over only when it fits clearly better (`recheck.py`). Once the gripper has closed
+one of whose hypotheses takes over only when it fits clearly better (`recheck.py`); the confidence
+says how clearly the pose beat its rivals (`hypotheses.py`). Once the gripper has closed
 on the object (the finger encoders say so), the object moves with the hand: the prediction comes
 from the hand's kinematics and the grasp offset seen at closing, the state is `held`, and the
 confidence says how much of the object shows between the fingers (`in_hand.py`).
@@ -136,6 +137,7 @@ class Tracker:
         self._last_stamp_ns: int | None = None
         self._rejections = 0
         self._settled = 0  # consecutive tracked frames since the last detection, up to settle_frames
+        self._decisiveness = 1.0  # how clearly the track's pose beat its rivals when last compared (`hypotheses.py`)
         self._covariance = np.diag([1.0] * 3 + [np.pi**2 / 3] * 3)
         self.evidence.reset()
         self.recheck.reset()
@@ -234,6 +236,8 @@ class Tracker:
         if best is None:
             return self._estimate(self.state, 0.0, timings, "object not found in both images")
         found, evidence, _ = best
+        self._decisiveness = found.decisiveness
+        self.recheck.reset()  # a new lock: no run of doubt, no back-off
         estimate = self._judge(found.refinement, evidence, view, timings, fallback=None)
         clock.lap("judge")
         return self._with_total(estimate)
@@ -251,23 +255,29 @@ class Tracker:
         return best
 
     def _recheck(self, frame: LiveFrame, masks, tracked: PoseEstimate, clock: _Clock, timings: dict[str, float]) -> PoseEstimate:
-        """Detect afresh in a frame whose tracked pose stayed doubtful; the detection takes over if it clearly scores higher.
+        """Detect afresh in a frame whose tracked pose stayed doubtful; one of the detection's hypotheses takes over
+        if it clearly scores higher, and the verdict's decisiveness scales the confidence from now on.
 
         A failure inside the re-check keeps the tracked estimate, which this frame has already committed."""
+        replacement = None
         try:
             view = FrameView(self.rectifier.pair(frame.rgb), masks, self.geometry, self.stereo, self.preprocessor)
             best = self._best_detection(view)
-            better = (best is not None and best[2] >= self.config.accept_iou and self._T_rect_obj is not None
-                      and self.recheck.clearly_better(view, self._T_rect_obj, best[0]))  # fmt: skip
+            if best is not None and best[2] >= self.config.accept_iou and self._T_rect_obj is not None:
+                found = best[0]
+                verdict = self.recheck.verdict(view, self._T_rect_obj, found)
+                self._decisiveness = verdict.decisiveness
+                if verdict.replacement is not None:
+                    replacement = (found.refinement, *(rival.refinement for rival in found.rivals))[verdict.replacement]
         except (cv2.error, np.linalg.LinAlgError, ValueError):
             log.exception("re-check failed; the tracked estimate stands")
-            better = False
         clock.lap("recheck")
-        if not better:
+        if replacement is None:
             return self._with_total(tracked)
-        found, evidence, _ = best
+        self.recheck.reset()
+        evidence = best[1] if replacement is found.refinement else view.evidence(self.geometry.rois(replacement.T_rect_obj), found.evidence)
         self.evidence.reset()  # the histograms learned the doubtful pose's silhouette this frame: relearn from the detection's
-        estimate = self._judge(found.refinement, evidence, view, timings, fallback=None)
+        estimate = self._judge(replacement, evidence, view, timings, fallback=None)
         clock.lap("judge")
         return self._with_total(estimate)
 
@@ -285,7 +295,8 @@ class Tracker:
             for side in SIDES:
                 self.evidence.update(side, view.rectified[side], refined.contours[side].silhouette, None if view.masks is None else view.masks[side])
             self._remember_orientation(refined, detected=fallback is None)
-            confidence = confidence_from_iou(iou) * steady * self._settled / self.config.settle_frames
+            # A pose that barely beat a distinct rival is unsure however well it fits (`hypotheses.py`).
+            confidence = confidence_from_iou(iou) * steady * self._settled / self.config.settle_frames * self._decisiveness
             return self._estimate("tracking", confidence, timings)
         self._rejections += 1
         if fallback is not None:

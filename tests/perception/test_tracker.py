@@ -142,7 +142,7 @@ def test_a_recheck_never_trades_a_good_track_for_a_worse_pose(smoke_dataset, cap
     """Re-checking every frame (as if each were doubtful) keeps the track within 1.5 cm and 5 deg on both smoke scenes."""
     first = next(smoke_dataset.frames(smoke_dataset.scenes()[0]))
     model = smoke_dataset.model(first.gt["left"][0].obj_id)
-    tracker = Tracker(smoke_dataset.rig(), model, config=TrackerConfig(recheck=RecheckParams(after=1, below=1.01)))
+    tracker = Tracker(smoke_dataset.rig(), model, config=TrackerConfig(recheck=RecheckParams(after=1, below=1.01, backoff=1.0)))
     with caplog.at_level(logging.DEBUG, logger="maris_vision.perception.recheck"):
         results = [result for scene in smoke_dataset.scenes() for result in _run(tracker, list(smoke_dataset.frames(scene)))[1:]]
     assert sum("re-check: the track stands" in message for message in caplog.messages) >= len(results) // 2  # the scores were compared
@@ -151,3 +151,53 @@ def test_a_recheck_never_trades_a_good_track_for_a_worse_pose(smoke_dataset, cap
         error = np.linalg.norm(estimate.T_cam_left_obj[:3, 3] - truth[:3, 3])
         assert "recheck" in estimate.timings_ms and estimate.state == "tracking"
         assert error < 0.015 and _rotation_error_deg(estimate.T_cam_left_obj, truth, model) < 5, f"frame {sample.im_id}: {1000 * error:.1f} mm"
+
+
+WRONG_LOCK_SPEC = """\
+name: wrong_lock
+seed: 5
+split: val
+world: pool
+objects: [amphora]
+water: [turbid]
+lighting: [static]
+scenes: 1
+frames_per_scene: 13
+distance_m: [0.9, 1.2]
+arm_occlusion: [0.0, 0.0]
+"""
+
+
+@pytest.fixture(scope="module")
+def turbid_amphora(tmp_path_factory):
+    """An amphora approached in turbid water at about 1 m (real renders, 13 frames)."""
+    from maris_vision.datasets.generator import generate
+
+    out = tmp_path_factory.mktemp("wrong_lock")
+    spec = out / "wrong_lock.yaml"
+    spec.write_text(WRONG_LOCK_SPEC)
+    generate(spec, out / "dataset")
+    return BopStereoDataset(out / "dataset", "val")
+
+
+def test_a_lock_end_over_end_is_replaced_within_ten_frames(turbid_amphora):
+    """Locked on frames 0-1, then turned end over end (the twin the haze's outline barely tells apart): its
+    evidence stays poor, a re-check detects afresh, and a hypothesis that explains the frame better takes over."""
+    from maris_vision.perception.hypotheses import twins
+
+    samples = list(turbid_amphora.frames(turbid_amphora.scenes()[0]))
+    model = turbid_amphora.model(samples[0].gt["left"][0].obj_id)
+    tracker = Tracker(turbid_amphora.rig(), model)
+    locked = _run(tracker, samples[:2])
+    assert all(_rotation_error_deg(e.T_cam_left_obj, s.gt["left"][0].T_cam_obj, model) < 5 for s, e in locked)
+    tracker._T_rect_obj = twins(tracker._T_rect_obj, tracker.detector._long_axis, tracker.body.centre)[0]
+    tracker.orientation.reset()  # the memory held the right orientation: the wrong lock starts without it
+    errors, rechecked = [], False
+    for sample in samples[2:12]:
+        estimate = tracker.process(sample.live_frame())
+        errors.append(_rotation_error_deg(estimate.T_cam_left_obj, sample.gt["left"][0].T_cam_obj, model))
+        rechecked |= "recheck" in estimate.timings_ms
+        if errors[-1] > 45:
+            assert estimate.confidence < 0.5, "a confident pose end over end"
+    assert errors[0] > 90 and rechecked, f"rotation errors after the wrong lock: {np.round(errors, 1)}"
+    assert errors[-1] < 5, f"rotation errors after the wrong lock: {np.round(errors, 1)}"

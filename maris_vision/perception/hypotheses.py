@@ -1,0 +1,86 @@
+"""Competing pose hypotheses: the near-ambiguous twins of a pose, which poses differ, and how decisively one wins.
+
+An elongated or lathe-turned body's outline fits more than one pose nearly as well: its long axis
+turned end over end (the same line, the ends swapped) and its axis tilted the other way in depth
+(the same image direction, mirrored about the plane square to the line of sight). In haze the
+outline cannot tell them apart; the stereo and a closer look at the silhouette can. The detector
+keeps the few best such hypotheses and lets their scores decide, and the tracker's confidence
+says how decisively they did (docs/decisions.md: "Competing hypotheses").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from maris_vision.geometry import make_T, rotation_about_axis
+from maris_vision.objects.model import symmetry_transforms
+from maris_vision.perception.body import Body
+from maris_vision.perception.optimizer import Refinement
+
+MIN_TWIN_TURN_DEG = 10.0  # a twin that turns the pose less than this is the pose itself (the axis nearly square to the line of sight)
+
+
+@dataclass(frozen=True)
+class Hypothesis:
+    """A refined pose and its detection score (silhouette IoU scaled by the stereo's agreement)."""
+
+    refinement: Refinement
+    score: float
+
+
+def twins(T_rect_obj: NDArray[np.float64], long_axis_obj: NDArray[np.float64], centre_obj: NDArray[np.float64]) -> list[NDArray[np.float64]]:
+    """The poses whose outline nearly matches this one's, turned about the body's centre: the long axis end
+    over end, tilted the other way in depth, and both (the tilt's twins only when the axis is tilted at all)."""
+    R, t = T_rect_obj[:3, :3], T_rect_obj[:3, 3]
+    centre = R @ centre_obj + t
+    ray = centre / np.linalg.norm(centre)
+    axis = R @ long_axis_obj
+    # End over end: a half turn about the image-plane direction square to the axis keeps the axis's line.
+    across = np.cross(ray, axis)
+    if np.linalg.norm(across) < 1e-6:  # the axis along the line of sight: any direction square to it
+        across = np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
+    flip = rotation_about_axis(across / np.linalg.norm(across), np.pi)
+    turns = [flip]
+    mirrored = axis - 2.0 * (axis @ ray) * ray  # the axis's depth component reversed
+    hinge = np.cross(axis, mirrored)
+    if np.linalg.norm(hinge) > np.sin(np.deg2rad(MIN_TWIN_TURN_DEG)):
+        tilt = rotation_about_axis(hinge / np.linalg.norm(hinge), float(np.arccos(np.clip(axis @ mirrored, -1.0, 1.0))))
+        turns += [tilt, flip @ tilt]
+    return [make_T(Q @ R, centre - Q @ R @ centre_obj) for Q in turns]
+
+
+class PoseDistance:
+    """How far apart two poses of a body are, its symmetries discounted: the largest move of a hull vertex (m)."""
+
+    def __init__(self, body: Body, spin_steps: int = 36, points: int = 48):
+        """`points`: how many hull vertices to measure with (every k-th: the distance is needed to centimetres only)."""
+        self._points = body.hull_vertices[:: max(1, len(body.hull_vertices) // points)]
+        self._symmetries = np.stack(symmetry_transforms(body.model, spin_steps))  # (K, 4, 4)
+
+    def __call__(self, T_a: NDArray[np.float64], T_b: NDArray[np.float64]) -> float:
+        """min over the symmetries S of max |T_a S p - T_b p| over the hull vertices p."""
+        at_b = self._points @ T_b[:3, :3].T + T_b[:3, 3]
+        moved = T_a @ self._symmetries  # (K, 4, 4)
+        at_a = np.einsum("kij,nj->kni", moved[:, :3, :3], self._points) + moved[:, None, :3, 3]
+        return float(np.min(np.max(np.linalg.norm(at_a - at_b, axis=2), axis=1)))
+
+
+def ranked(hypotheses: list[Hypothesis], keep: int, distinct) -> list[Hypothesis]:
+    """The best `keep` hypotheses by score, best first, each `distinct(T_a, T_b)` from every better one kept."""
+    kept: list[Hypothesis] = []
+    for h in sorted(hypotheses, key=lambda h: -h.score):
+        if len(kept) == keep:
+            break
+        if all(distinct(h.refinement.T_rect_obj, k.refinement.T_rect_obj) for k in kept):
+            kept.append(h)
+    return kept
+
+
+def decisiveness(best: float, rival: float | None, tie_margin: float) -> float:
+    """In [0, 1]: how clearly the best score beats its best distinct rival's; 0 on a tie, 1 from `tie_margin` up (or without a rival)."""
+    if rival is None:
+        return 1.0
+    return float(np.clip((best - rival) / tie_margin, 0.0, 1.0))
