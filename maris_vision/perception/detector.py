@@ -9,10 +9,11 @@ hypothesis, refined briefly from coarse to fine, and the one whose silhouette be
 evidence in both images wins (its IoU is the detection score). Given the stereo of the hypotheses'
 region, a hypothesis the stereo clearly contradicts scores less (its IoU times its agreement with
 the stereo, relative to a level of agreement that counts in full): in haze a wrongly tilted body can
-match both outlines about as well, but not the depth. The best coarse hypothesis's twins (its axis
-end over end, tilted the other way in depth: `hypotheses.py`) join the competition, and the few best
-distinct hypotheses are refined in full, stereo included, before the scores decide; the detection
-keeps the losers as its rivals, so the tracker knows how decisive it was. When that score is too low, the same
+match both outlines about as well, but not the depth. The grid of signs and tilts holds each
+hypothesis's near-ambiguous twins (its axis end over end: the other sign; tilted the other way in
+depth: the mirrored tilt), and the few best distinct hypotheses after the coarse refinement are
+refined in full, stereo included, before the scores decide; the detection keeps the losers as its
+rivals, so the tracker knows how decisive it was (`hypotheses.py`). When that score is too low, the same
 is tried on the evidence's confident core (a higher probability level), which separates the object
 from a weaker bleed of probability around it; the detection names the level it was found at so
 that the tracker judges it in the same evidence.
@@ -30,7 +31,7 @@ from numpy.typing import NDArray
 from maris_vision.geometry import make_T, rotation_about_axis
 from maris_vision.perception.body import Body, Contour
 from maris_vision.perception.evidence import CoreEvidence, Evidence, EvidenceImage, raise_level
-from maris_vision.perception.hypotheses import Hypothesis, PoseDistance, decisiveness, ranked, twins
+from maris_vision.perception.hypotheses import Hypothesis, PoseDistance, decisiveness, ranked
 from maris_vision.perception.modalities.base import Measurements
 from maris_vision.perception.modalities.depth import DepthModality
 from maris_vision.perception.optimizer import Optimizer, Refinement
@@ -138,7 +139,7 @@ class Detector:
 
     def _hypotheses(self, evidence: dict[str, EvidenceImage], blobs: dict[str, Blob], view: FrameView) -> list[Hypothesis]:
         """Place the body from the blobs' disparity and direction, refine every orientation hypothesis briefly,
-        add the best one's twins, refine the few best distinct ones in full: those, best first.
+        then the few best distinct ones in full: those, best first.
 
         Empty when every hypothesis puts part of the body at or behind the camera (blobs too close together).
         """
@@ -160,12 +161,6 @@ class Detector:
             return []
         disparity = None if self.depth is None else view.disparity_of_poses([r.T_rect_obj for r in coarse], evidence)
         scored = [Hypothesis(r, self._score(r.T_rect_obj, r.contours, evidence, disparity)) for r in coarse]
-        if self.params.keep > 1:
-            best = max(scored, key=lambda h: h.score).refinement
-            for T in twins(best.T_rect_obj, self._long_axis, self.body.centre):
-                if not self.optimizer.too_near_camera(T):
-                    r = self.optimizer.refine(T, outline_only, self.params.coarse_steps_px)
-                    scored.append(Hypothesis(r, self._score(r.T_rect_obj, r.contours, evidence, disparity)))
         measurements = Measurements(evidence, disparity)
         refined = []
         for h in ranked(scored, self.params.keep, self.distinct):

@@ -1,10 +1,10 @@
-"""Competing pose hypotheses: the near-ambiguous twins of a pose, which poses differ, and how decisively one wins.
+"""Competing pose hypotheses: which poses differ, the few best distinct ones, and how decisively one wins.
 
 An elongated or lathe-turned body's outline fits more than one pose nearly as well: its long axis
 turned end over end (the same line, the ends swapped) and its axis tilted the other way in depth
 (the same image direction, mirrored about the plane square to the line of sight). In haze the
 outline cannot tell them apart; the stereo and a closer look at the silhouette can. The detector
-keeps the few best such hypotheses and lets their scores decide, and the tracker's confidence
+keeps the few best distinct hypotheses and lets their scores decide, and the tracker's confidence
 says how decisively they did (docs/decisions.md: "Competing hypotheses").
 """
 
@@ -15,12 +15,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from maris_vision.geometry import make_T, rotation_about_axis
 from maris_vision.objects.model import symmetry_transforms
 from maris_vision.perception.body import Body
 from maris_vision.perception.optimizer import Refinement
-
-MIN_TWIN_TURN_DEG = 10.0  # a twin that turns the pose less than this is the pose itself (the axis nearly square to the line of sight)
 
 
 @dataclass(frozen=True)
@@ -29,27 +26,6 @@ class Hypothesis:
 
     refinement: Refinement
     score: float
-
-
-def twins(T_rect_obj: NDArray[np.float64], long_axis_obj: NDArray[np.float64], centre_obj: NDArray[np.float64]) -> list[NDArray[np.float64]]:
-    """The poses whose outline nearly matches this one's, turned about the body's centre: the long axis end
-    over end, tilted the other way in depth, and both (the tilt's twins only when the axis is tilted at all)."""
-    R, t = T_rect_obj[:3, :3], T_rect_obj[:3, 3]
-    centre = R @ centre_obj + t
-    ray = centre / np.linalg.norm(centre)
-    axis = R @ long_axis_obj
-    # End over end: a half turn about the image-plane direction square to the axis keeps the axis's line.
-    across = np.cross(ray, axis)
-    if np.linalg.norm(across) < 1e-6:  # the axis along the line of sight: any direction square to it
-        across = np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
-    flip = rotation_about_axis(across / np.linalg.norm(across), np.pi)
-    turns = [flip]
-    mirrored = axis - 2.0 * (axis @ ray) * ray  # the axis's depth component reversed
-    hinge = np.cross(axis, mirrored)
-    if np.linalg.norm(hinge) > np.sin(np.deg2rad(MIN_TWIN_TURN_DEG)):
-        tilt = rotation_about_axis(hinge / np.linalg.norm(hinge), float(np.arccos(np.clip(axis @ mirrored, -1.0, 1.0))))
-        turns += [tilt, flip @ tilt]
-    return [make_T(Q @ R, centre - Q @ R @ centre_obj) for Q in turns]
 
 
 class PoseDistance:

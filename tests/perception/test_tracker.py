@@ -183,14 +183,14 @@ def turbid_amphora(tmp_path_factory):
 def test_a_lock_end_over_end_is_replaced_within_ten_frames(turbid_amphora):
     """Locked on frames 0-1, then turned end over end (the twin the haze's outline barely tells apart): its
     evidence stays poor, a re-check detects afresh, and a hypothesis that explains the frame better takes over."""
-    from maris_vision.perception.hypotheses import twins
+    from test_hypotheses import end_over_end
 
     samples = list(turbid_amphora.frames(turbid_amphora.scenes()[0]))
     model = turbid_amphora.model(samples[0].gt["left"][0].obj_id)
     tracker = Tracker(turbid_amphora.rig(), model)
     locked = _run(tracker, samples[:2])
     assert all(_rotation_error_deg(e.T_cam_left_obj, s.gt["left"][0].T_cam_obj, model) < 5 for s, e in locked)
-    tracker._T_rect_obj = twins(tracker._T_rect_obj, tracker.detector._long_axis, tracker.body.centre)[0]
+    tracker._T_rect_obj = end_over_end(tracker._T_rect_obj, tracker.detector._long_axis, tracker.body.centre)
     tracker.orientation.reset()  # the memory held the right orientation: the wrong lock starts without it
     errors, rechecked = [], False
     for sample in samples[2:12]:
