@@ -74,9 +74,9 @@ class Detection:
 
     refinement: Refinement
     evidence: Evidence
-    score: float = 1.0
-    rivals: tuple[Hypothesis, ...] = ()
-    tie_margin: float = DetectorParams.tie_margin
+    score: float
+    rivals: tuple[Hypothesis, ...]
+    tie_margin: float
 
     @property
     def decisiveness(self) -> float:
