@@ -38,7 +38,7 @@ from numpy.typing import NDArray
 from maris_vision.errors import MarisError
 from maris_vision.geometry import make_T
 from maris_vision.objects.model import ObjectModel, load_object
-from maris_vision.objects.symmetry import ContinuousSymmetry
+from maris_vision.objects.symmetry import ContinuousSymmetry, MeshSymmetries
 from maris_vision.perception.frame import LiveFrame
 from maris_vision.render.stereo import LIGHTING_MODES
 from maris_vision.rig import SIDES, StereoRig
@@ -537,11 +537,9 @@ class BopStereoDataset:
         entry = self.models_info().get(obj_id)
         if entry is None:
             raise MarisError(f"obj_id {obj_id} is not in {MODELS_INFO_FILE}", self.dir / MODELS_DIR)
-        model = load_object(self.model_path(obj_id), mesh_unit_m=0.001)
-        return dataclasses.replace(
-            model, name=f"obj_{obj_id:06d}", symmetries_continuous=entry.symmetries_continuous,
-            symmetries_discrete=entry.symmetries_discrete,
-        )  # fmt: skip
+        recorded = MeshSymmetries(list(entry.symmetries_continuous), list(entry.symmetries_discrete))
+        model = load_object(self.model_path(obj_id), mesh_unit_m=0.001, mesh_symmetries=recorded)
+        return dataclasses.replace(model, name=f"obj_{obj_id:06d}")
 
     def scenes(self) -> list[int]:
         """Ids of the finished scenes of the split, sorted (unfinished ones are left out)."""

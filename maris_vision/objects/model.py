@@ -82,16 +82,17 @@ def list_objects() -> list[str]:
     return sorted(p.parent.name for p in OBJECTS_DIR.glob("*/object.yaml"))
 
 
-def load_object(name_or_path: str | Path, mesh_unit_m: float | None = None) -> ObjectModel:
+def load_object(name_or_path: str | Path, mesh_unit_m: float | None = None, mesh_symmetries: MeshSymmetries | None = None) -> ObjectModel:
     """Load a library or procedural object by name, an object.yaml (or its folder), or a new mesh file.
 
     `mesh_unit_m` is the length of a mesh-file unit in metres (0.001 for BOP's millimetre PLYs).
     Without it a mesh file is taken in metres, or in millimetres (with a warning) where only that
-    gives a plausible object size.
+    gives a plausible object size. `mesh_symmetries` gives a mesh file's symmetries where they are
+    known (a BOP dataset's models_info.json); without them they are searched.
     """
     path = _resolve(name_or_path)
     if path.suffix.lower() in MESH_SUFFIXES:
-        return _from_mesh(path, mesh_unit_m)
+        return _from_mesh(path, mesh_unit_m, mesh_symmetries)
     return _from_yaml(path)
 
 
@@ -142,8 +143,8 @@ def _mass_properties(mesh: trimesh.Trimesh, density: float, path: Path):
     return float(solid.mass), np.array(solid.center_mass), np.array(solid.moment_inertia)
 
 
-def _from_mesh(path: Path, unit_m: float | None) -> ObjectModel:
-    """A model for a mesh file never seen before: default density and colour, symmetries found from the mesh."""
+def _from_mesh(path: Path, unit_m: float | None, symmetries: MeshSymmetries | None) -> ObjectModel:
+    """A model for a mesh file never seen before: default density and colour, symmetries as given or found from the mesh."""
     mesh = _read_mesh(path)
     diameter = None
     if unit_m is None:
@@ -157,7 +158,8 @@ def _from_mesh(path: Path, unit_m: float | None) -> ObjectModel:
     mass, com, inertia = _mass_properties(mesh, DEFAULT_DENSITY_KG_M3, path)
     v = np.array(mesh.vertices, dtype=float)
     diameter = mesh_diameter(v) if diameter is None else diameter
-    symmetries = _mesh_symmetries(path, unit_m, mesh, diameter)
+    if symmetries is None:
+        symmetries = _mesh_symmetries(path, unit_m, mesh, diameter)
     return ObjectModel(
         name=path.stem,
         mesh_path=path,
