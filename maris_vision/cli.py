@@ -224,6 +224,12 @@ def _add_switches(parser: argparse.ArgumentParser) -> None:
         parser.add_argument(flag, dest=name, action="store_const", const=not default, default=None, help=f"tracker ablation: {text}")
 
 
+def _parallel_arguments(parser: argparse.ArgumentParser, workers_help: str, jobs: str) -> None:
+    """--workers (local processes) and --ray (a cluster) for a command that runs its `jobs` in parallel."""
+    parser.add_argument("--workers", type=int, default=1, help=workers_help)
+    parser.add_argument("--ray", metavar="ADDRESS", help=f"run {jobs} on a Ray cluster (an address, 'auto', or 'local')")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of `maris` and its sub-commands."""
     parser = argparse.ArgumentParser(prog="maris", description=__doc__.splitlines()[0])
@@ -256,8 +262,7 @@ def build_parser() -> argparse.ArgumentParser:
     generate = dataset.add_parser("generate", help="render a dataset spec (resumes: finished scenes are skipped)")
     generate.add_argument("spec", help="spec file, or a name under datasets/ (smoke, train, test)")
     generate.add_argument("--out", required=True, type=Path, help="dataset directory")
-    generate.add_argument("--workers", type=int, default=1, help="renderer processes (one per core is best)")
-    generate.add_argument("--ray", metavar="ADDRESS", help="run scenes on a Ray cluster (an address, 'auto', or 'local')")
+    _parallel_arguments(generate, "renderer processes (one per core is best)", "scenes")
     generate.set_defaults(func=_dataset_generate)
     check = dataset.add_parser("check", help="verify a dataset's integrity and print a summary")
     check.add_argument("dir", type=Path)
@@ -268,16 +273,14 @@ def build_parser() -> argparse.ArgumentParser:
     matrix_generate = matrix_sub.add_parser("generate", help="render every cell of a matrix (resumes: finished scenes are skipped)")
     matrix_generate.add_argument("matrix", help="matrix file, or a name under datasets/ (matrix_val, matrix_test)")
     matrix_generate.add_argument("--out", required=True, type=Path, help="directory: one dataset per cell")
-    matrix_generate.add_argument("--workers", type=int, default=1, help="renderer processes (one per core is best)")
-    matrix_generate.add_argument("--ray", metavar="ADDRESS", help="run scenes on a Ray cluster (an address, 'auto', or 'local')")
+    _parallel_arguments(matrix_generate, "renderer processes (one per core is best)", "scenes")
     matrix_generate.set_defaults(func=_matrix_generate)
     matrix_eval = matrix_sub.add_parser("eval", help="evaluate a method on every cell of a generated matrix and report (resumes by cell)")
     matrix_eval.add_argument("dir", type=Path, help="directory from `maris matrix generate`")
     matrix_eval.add_argument("--out", required=True, type=Path, help="report directory")
     matrix_eval.add_argument("--method", default="tracker", help="registered method name (tracker, icp-baseline)")
     _add_switches(matrix_eval)
-    matrix_eval.add_argument("--workers", type=int, default=1, help="evaluation processes, scenes in parallel (one per core)")
-    matrix_eval.add_argument("--ray", metavar="ADDRESS", help="run scenes on a Ray cluster (an address, 'auto', or 'local')")
+    _parallel_arguments(matrix_eval, "evaluation processes, scenes in parallel (one per core)", "scenes")
     matrix_eval.set_defaults(func=_matrix_eval)
 
     evaluation = sub.add_parser("eval", help="run a method over a dataset as it would run live, and report")
@@ -343,8 +346,7 @@ def build_parser() -> argparse.ArgumentParser:
     grasp.add_argument("--current", type=float, default=0.3, help="largest current speed drawn (m/s)")
     grasp.add_argument("--video", action="store_true", help="an MP4 per trial: external view and the tracker's view")
     grasp.add_argument("--default-scene", action="store_true", help="one trial on the default scene (the orange pipe in the middle of the view)")
-    grasp.add_argument("--workers", type=int, default=1, help="trial processes (one per core)")
-    grasp.add_argument("--ray", metavar="ADDRESS", help="run trials on a Ray cluster (an address, 'auto', or 'local')")
+    _parallel_arguments(grasp, "trial processes (one per core)", "trials")
     grasp.add_argument("--resume", action="store_true", help="keep the trials an earlier, interrupted run left in --out (same spec and pose source)")
     grasp.set_defaults(func=_grasp)
 

@@ -23,9 +23,8 @@ from pathlib import Path
 import msgspec
 import yaml
 
-from maris_vision.datasets.spec import DatasetSpec, spec_from_dict
+from maris_vision.datasets.spec import DatasetSpec, datasets_file, spec_from_dict
 from maris_vision.errors import MarisError, one_line
-from maris_vision.paths import DATASETS_DIR
 
 log = logging.getLogger(__name__)
 
@@ -72,11 +71,7 @@ def cell_seed(matrix_seed: int, world: str, water: str, group: str) -> int:
 
 def load_matrix(path: str | Path) -> tuple[MatrixSpec, list[MatrixCell]]:
     """Read a matrix (a path, or a name under `datasets/`) and expand it into its cells, each spec validated."""
-    path = Path(path)
-    if not path.suffix and not path.exists():
-        path = DATASETS_DIR / f"{path}.yaml"
-    if not path.is_file():
-        raise MarisError("matrix file not found", path)
+    path = datasets_file(path, "matrix file")
     try:
         matrix = msgspec.convert(yaml.safe_load(path.read_text()), MatrixSpec, strict=False)
     except yaml.YAMLError as exc:

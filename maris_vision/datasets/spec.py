@@ -69,13 +69,19 @@ class DatasetSpec(msgspec.Struct, forbid_unknown_fields=True, kw_only=True, froz
         return [self.world] if isinstance(self.world, str) else list(self.world)
 
 
-def load_spec(path: str | Path) -> DatasetSpec:
-    """Read and validate a spec: a path, or a name under `datasets/`."""
+def datasets_file(path: str | Path, what: str) -> Path:
+    """The YAML file meant by a path, or by a name under `datasets/`; MarisError "<what> not found"."""
     path = Path(path)
     if not path.suffix and not path.exists():
         path = DATASETS_DIR / f"{path}.yaml"
     if not path.is_file():
-        raise MarisError("dataset spec not found", path)
+        raise MarisError(f"{what} not found", path)
+    return path
+
+
+def load_spec(path: str | Path) -> DatasetSpec:
+    """Read and validate a spec: a path, or a name under `datasets/`."""
+    path = datasets_file(path, "dataset spec")
     try:
         doc = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
