@@ -107,7 +107,7 @@ def _train(args: argparse.Namespace) -> None:
     from maris_vision.training.train import train
 
     options = {} if args.epochs is None else {"epochs": args.epochs}
-    train(args.dataset, args.out, seed=args.seed, threads=args.threads, minutes=args.minutes, **options)
+    train(args.dataset, args.out, seed=args.seed, threads=args.threads, minutes=args.minutes, preprocess=args.preprocess, **options)
     print(f"{args.out}: trained; curve and log beside it")
 
 
@@ -300,6 +300,8 @@ def build_parser() -> argparse.ArgumentParser:
     training.add_argument("--seed", type=seed_type, default=0)
     training.add_argument("--threads", type=int, default=1, help="torch threads (the committed weights: 1; results depend on it)")
     training.add_argument("--minutes", type=float, help="stop after this many minutes")
+    training.add_argument("--preprocess", action="store_true",
+                          help="train on lighting-preprocessed input (the weights record it; the tracker then reads its input the same way)")
     training.set_defaults(func=_train)
 
     track = sub.add_parser("track", help="track one dataset scene and write a video with the outline and arm mask")

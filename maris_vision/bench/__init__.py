@@ -15,6 +15,7 @@ from maris_vision.bench.arm_mask import arm_mask_section
 from maris_vision.bench.calibration import calibration_section
 from maris_vision.bench.dataset import dataset_sections
 from maris_vision.bench.grasp import GRASP_TRIALS, grasp_section
+from maris_vision.bench.matrix import matrix_section
 from maris_vision.bench.rendering import rendering_section
 from maris_vision.bench.report import write_section
 from maris_vision.bench.service_load import service_section
@@ -24,7 +25,7 @@ from maris_vision.errors import MarisError
 
 log = logging.getLogger(__name__)
 
-SECTIONS = ("dataset", "tracker", "rendering", "calibration", "arm_mask", "service", "service_soak", "tpc", "grasp_truth", "grasp")
+SECTIONS = ("dataset", "tracker", "matrix", "rendering", "calibration", "arm_mask", "service", "service_soak", "tpc", "grasp_truth", "grasp")
 
 
 def run(out: Path, frames: int = 40, only: tuple[str, ...] = SECTIONS, grasp_trials: int = GRASP_TRIALS, grasp_dir: Path | None = None) -> None:
@@ -41,6 +42,8 @@ def run(out: Path, frames: int = 40, only: tuple[str, ...] = SECTIONS, grasp_tri
     if "dataset" in only:
         for key, text in dataset_sections(tracker="tracker" in only).items():
             write_section(out, key, text)
+    if "matrix" in only:
+        write_section(out, "matrix", matrix_section(out))
     if "rendering" in only:
         write_section(out, "rendering", rendering_section(frames))
     if "calibration" in only:

@@ -57,7 +57,8 @@ EVAL_FIGURES = (
     ("AUC of ADD(-S) to 10 cm", "auc_add_s_10cm", "{:.3f}"),
     ("median translation error", "translation_error_mm_median", "{:.1f} mm"),
     ("median rotation error", "rotation_error_deg_median", "{:.2f} deg"),
-    ("confident but wrong (tracking, > 5 cm)", "confident_but_wrong_rate", "{:.1%}"),
+    ("confident but wrong (confidence >= 0.5, error > 5 cm)", "confident_wrong_frames", "{:.1%}"),
+    ("wrong while tracking (state tracking, error > 5 cm)", "wrong_while_tracking_rate", "{:.1%}"),
     ("time per frame (mean / p95)", None, None),
 )
 

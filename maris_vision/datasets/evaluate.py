@@ -23,17 +23,16 @@ from maris_vision.datasets.check import DISTANCE_EDGES_M, OCCLUSION_EDGES, split
 from maris_vision.datasets.methods import DEFAULT_METHOD, METHODS, make_method
 from maris_vision.datasets.methods.base import Method
 from maris_vision.datasets.metrics import (
-    WRONG_ERROR_M,
     Symmetry,
     TrackedFrame,
     auc,
     band,
     breakdown,
-    confident_wrong_rate,
     frame_errors,
     sequence_figures,
+    wrong_while_tracking_rate,
 )
-from maris_vision.datasets.records import CONFIDENT, GRASP_RANGE_M, LOCK_FRAMES, FrameRecord
+from maris_vision.datasets.records import GRASP_RANGE_M, LOCK_FRAMES, FrameRecord
 from maris_vision.errors import MarisError
 from maris_vision.estimate import PoseEstimate
 
@@ -161,8 +160,8 @@ def figures(records: list[FrameRecord]) -> dict:
         "mspd_px_median": float(np.median([e.mspd_px for e in scored])) if scored else float("nan"),
         "initialisation_success": sum(s.initialised for s in seq) / len(seq),
         "time_to_first_lock_s_median": float(np.median(locks)) if locks else float("inf"),
-        "confident_but_wrong_rate": confident_wrong_rate(seq),
-        "confident_wrong_frames": sum(1 for r in records if r.confidence >= CONFIDENT and not (r.errors and r.errors.translation_m <= WRONG_ERROR_M)) / n,
+        "wrong_while_tracking_rate": wrong_while_tracking_rate(seq),
+        "confident_wrong_frames": sum(r.confident_wrong for r in records) / n,
         "locked_within_5_frames": _locked_within(records, LOCK_FRAMES),
         "translation_error_mm_median_within_1m": float(1000 * np.median(within_1m)) if within_1m else float("nan"),
         "time_ms_mean": float(np.mean([r.time_ms for r in records])),
@@ -250,7 +249,7 @@ def json_default(value):
 COMPARED = (
     "frames", "grasp_ready_within_1.2m", "grasp_ready_10mm_5deg", "rbot_5cm_5deg", "add_s_below_0.1d", "auc_add_s_10cm",
     "translation_error_mm_median", "translation_error_mm_median_within_1m", "rotation_error_deg_median",
-    "locked_within_5_frames", "confident_wrong_frames", "confident_but_wrong_rate", "time_ms_mean",
+    "locked_within_5_frames", "confident_wrong_frames", "wrong_while_tracking_rate", "time_ms_mean",
 )  # fmt: skip
 
 

@@ -22,7 +22,7 @@ from maris_vision.objects.model import ObjectModel, symmetry_transforms
 RBOT_T_M, RBOT_R_DEG = 0.05, 5.0
 GRASP_T_M, GRASP_R_DEG = 0.010, 5.0
 ADD_FRACTION = 0.1
-WRONG_ERROR_M = 0.05  # "confident but wrong": the tracker says tracking and the error exceeds this
+WRONG_ERROR_M = 0.05  # a pose farther than this from the truth is wrong (records.FrameRecord.confident_wrong, wrong_while_tracking_rate)
 
 
 @dataclass(frozen=True)
@@ -226,12 +226,12 @@ class SequenceFigures:
 
     initialised: bool  # reached a correct lock (tracking, error <= 5 cm) at some frame
     time_to_first_lock_s: float  # from the first frame; inf if never
-    confident_wrong_frames: int  # tracking but error > 5 cm
+    wrong_while_tracking_frames: int  # tracking but error > 5 cm
     tracking_frames: int
 
 
 def sequence_figures(frames: Sequence[TrackedFrame]) -> SequenceFigures:
-    """Initialisation success, time to first correct lock and confident-but-wrong frames of a sequence."""
+    """Initialisation success, time to first correct lock and the frames wrong while tracking of a sequence."""
     if not frames:
         return SequenceFigures(False, np.inf, 0, 0)
     start = frames[0].time_s
@@ -241,11 +241,14 @@ def sequence_figures(frames: Sequence[TrackedFrame]) -> SequenceFigures:
     return SequenceFigures(bool(locked), locked[0] if locked else np.inf, wrong, len(tracking))
 
 
-def confident_wrong_rate(sequences: Iterable[SequenceFigures]) -> float:
-    """Fraction of the frames reported as tracking whose error exceeds 5 cm (0 when none tracked)."""
+def wrong_while_tracking_rate(sequences: Iterable[SequenceFigures]) -> float:
+    """Fraction of the frames reported as tracking whose error exceeds 5 cm (0 when none tracked).
+
+    Not "confident but wrong", which judges the confidence a client acts on, over every frame
+    (records.FrameRecord.confident_wrong); this one judges the state alone, over the tracked frames."""
     figures = list(sequences)
     tracked = sum(s.tracking_frames for s in figures)
-    return sum(s.confident_wrong_frames for s in figures) / tracked if tracked else 0.0
+    return sum(s.wrong_while_tracking_frames for s in figures) / tracked if tracked else 0.0
 
 
 def band(value: float, edges: Sequence[float]) -> str:

@@ -145,7 +145,7 @@ def markdown(summary: dict, plots: dict[str, str]) -> str:
     overall = summary["overall"]
     lines = [f"# Evaluation of `{summary['method']}`", "", f"Dataset `{summary['dataset']}`, split `{summary['split']}`.", ""]
     lines += ["| figure | value |", "| --- | ---: |"] + [f"| {k} | {fmt(v)} |" for k, v in overall.items()] + [""]
-    keys = ("frames", "grasp_ready_10mm_5deg", "rbot_5cm_5deg", "add_s_below_0.1d", "translation_error_mm_median", "confident_but_wrong_rate")
+    keys = ("frames", "grasp_ready_10mm_5deg", "rbot_5cm_5deg", "add_s_below_0.1d", "translation_error_mm_median", "confident_wrong_frames")
     for title, group in (("water class", "by_water"), ("lighting", "by_lighting"), ("distance (m)", "by_distance_m"), ("occlusion", "by_occlusion")):
         lines += [f"## By {title}", "", "| " + " | ".join((title,) + keys) + " |", "|" + " --- |" * (len(keys) + 1)]
         for name, figs in summary[group].items():

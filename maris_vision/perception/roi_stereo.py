@@ -6,6 +6,15 @@ hold its matches: the predicted depth range [z_near, z_far] bounds the disparity
 the crop is a fraction of the frame. The result is a disparity map of the left ROI (px, NaN where
 invalid) in rectified coordinates. `ObjectStereo` matches only the pixels the evidence calls object
 (a textureless body has little of its own to match; the background would lend it its disparity).
+
+Semi-global matching fills a textureless patch with what its smoothness term carries in from the
+patch's edges. On a convex body those edges are its limbs, farther from the camera than the surface
+facing it, so the filled disparities read too far (1-1.4 px on the renders, docs/decisions.md:
+"Stereo without its bias"). Every disparity is refined to sub-pixel precision by Lucas-Kanade steps
+on the full-resolution pair, which removes the part of the bias the body's own texture can correct.
+The tracker keeps the fill: with only the textured pixels (`texture`) its depth was unbiased but
+too sparse to tell a lock end over end from the right one; icp-baseline, which registers the
+points themselves, keeps only textured pixels.
 """
 
 from __future__ import annotations
@@ -31,6 +40,11 @@ class StereoParams:
     speckle_range: int = 2
     min_range_px: int = 16
     scale: float = 0.5  # matching runs on images resized by this (4x fewer pixels, half the disparities)
+    # A disparity is measured, not filled in, where the left image's mean |d/dx| (3x3 Sobel, grey
+    # levels) over the block reaches this (`texture`; used by icp-baseline).
+    texture_min: float = 12.0
+    refine_iterations: int = 2  # Lucas-Kanade steps on each disparity, at full resolution
+    refine_window: int = 7  # px side of the window each step fits one disparity offset over
 
 
 @dataclass(frozen=True)
@@ -40,7 +54,6 @@ class DisparityImage:
     disparity: NDArray[np.float32]
     x0: int
     y0: int
-
     def at(self, uv: NDArray[np.float64]) -> NDArray[np.float64]:
         """Disparity at the nearest pixel of each (u, v), NaN outside the ROI or where invalid."""
         h, w = self.disparity.shape
@@ -62,6 +75,12 @@ class RoiStereo:
         self, left: NDArray[np.uint8], right: NDArray[np.uint8], roi: tuple[int, int, int, int], disparity_range: tuple[float, float]
     ) -> DisparityImage:
         """Match the left ROI (grey rectified images) for disparities in `disparity_range` (px, full resolution)."""
+        matched = self._match(left, right, roi, disparity_range)
+        p = self.params
+        return DisparityImage(refine(left, right, roi, matched.disparity, p.refine_window, p.refine_iterations), roi[0], roi[1])
+
+    def _match(self, left, right, roi, disparity_range) -> DisparityImage:
+        """SGBM's disparity of the left ROI at full resolution, matched at `scale`."""
         s = self.params.scale
         if s == 1.0:
             return self._compute(left, right, roi, disparity_range)
@@ -93,6 +112,42 @@ class RoiStereo:
         disparity = disp16.astype(np.float32) / 16.0
         disparity[disp16 < 16 * d_min] = np.nan  # SGBM marks invalid pixels with minDisparity - 1
         return DisparityImage(disparity, x0, y0)
+
+
+def texture(grey: NDArray[np.uint8], roi: Roi, block: int) -> NDArray[np.float32]:
+    """Mean |d/dx| (3x3 Sobel) over a block x block window at each pixel of the ROI of a grey image."""
+    x0, y0, x1, y1 = roi
+    gradient = np.abs(cv2.Sobel(grey[y0:y1, x0:x1], cv2.CV_32F, 1, 0, ksize=3))
+    return cv2.blur(gradient, (block, block))
+
+
+def refine(left: NDArray[np.uint8], right: NDArray[np.uint8], roi: Roi, disparity: NDArray[np.float32],
+           window: int, iterations: int) -> NDArray[np.float32]:  # fmt: skip
+    """The ROI's disparities after Lucas-Kanade steps along the epipolar line (NaN stays NaN).
+
+    Each step warps the right image by the current disparity and solves, over a window, for the one
+    offset that best aligns it with the left (Gauss-Newton on the brightness difference), limited to
+    a pixel a step: a matcher's sub-pixel fit is biased towards whole pixels, this one is not.
+    """
+    x0, y0, x1, y1 = roi
+    h, w = disparity.shape
+    if iterations == 0 or h == 0 or w == 0:
+        return disparity
+    L = left[y0:y1, x0:x1].astype(np.float32)
+    R = np.ascontiguousarray(right[y0:y1]).astype(np.float32)
+    gradient = cv2.Sobel(R, cv2.CV_32F, 1, 0, ksize=3) / 8.0  # the 3x3 Sobel is 8 times the slope
+    columns = np.broadcast_to(np.arange(x0, x1, dtype=np.float32), (h, w))
+    rows = np.ascontiguousarray(np.broadcast_to(np.arange(h, dtype=np.float32)[:, None], (h, w)))
+    valid = np.isfinite(disparity)
+    d = np.where(valid, disparity, 0).astype(np.float32)
+    for _ in range(iterations):
+        at = np.ascontiguousarray(columns - d)
+        g = np.where(valid, cv2.remap(gradient, at, rows, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE), 0)
+        residual = np.where(valid, cv2.remap(R, at, rows, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE) - L, 0)
+        num = cv2.boxFilter(g * residual, -1, (window, window), normalize=False)
+        den = cv2.boxFilter(g * g, -1, (window, window), normalize=False)
+        d += np.clip(num / np.maximum(den, 1e-3), -1.0, 1.0) * (den > 1e-3)
+    return np.where(valid, d, np.nan).astype(np.float32)
 
 
 def semi_global_matcher(

@@ -35,6 +35,7 @@ from torch import nn
 from torch.nn.utils.fusion import fuse_conv_bn_eval
 
 from maris_vision.errors import MarisError
+from maris_vision.perception.preprocess import Preprocessor
 from maris_vision.perception.roi import clip_roi
 
 log = logging.getLogger(__name__)
@@ -144,6 +145,11 @@ def normalise(rgb: NDArray[np.uint8]) -> NDArray[np.float32]:
     return cv2.dnn.blobFromImageWithParams(rgb, params)[0]
 
 
+def network_input(image: NDArray[np.uint8], preprocessor: Preprocessor | None) -> NDArray[np.float32]:
+    """What the network reads of an image at its input size: the lighting preprocessing it was trained with (if any), normalised."""
+    return normalise(image if preprocessor is None else preprocessor(image))
+
+
 def full_input_size(width: int, height: int) -> tuple[int, int]:
     """Network input (w, h) for a whole image: longer side FULL_INPUT_LONG_SIDE, multiples of STRIDE."""
     scale = FULL_INPUT_LONG_SIDE / max(width, height)
@@ -188,13 +194,15 @@ class ObjectSegmenter:
         """Load the weights (None: the committed ones); MarisError naming a missing or corrupt file."""
         self.weights = Path(weights) if weights is not None else DEFAULT_WEIGHTS
         model, self.meta = load_model(self.weights)
+        # A network trained on preprocessed input (`maris train --preprocess`) must read it the same way.
+        self.preprocessor = Preprocessor() if self.meta.get("preprocess") else None
         self._forward: Callable[[NDArray[np.float32]], NDArray[np.float32]] = OpenCVNet(to_onnx(model))
 
     @classmethod
-    def from_model(cls, model: SegNet) -> ObjectSegmenter:
-        """A segmenter around an in-memory torch model (used as is: put it in eval mode first)."""
+    def from_model(cls, model: SegNet, preprocessor: Preprocessor | None = None) -> ObjectSegmenter:
+        """A segmenter around an in-memory torch model (used as is: put it in eval mode first), reading its input through `preprocessor`."""
         segmenter = cls.__new__(cls)
-        segmenter.weights, segmenter.meta = None, {}
+        segmenter.weights, segmenter.meta, segmenter.preprocessor = None, {}, preprocessor
 
         def forward(x: NDArray[np.float32]) -> NDArray[np.float32]:
             with torch.inference_mode():
@@ -228,7 +236,7 @@ class ObjectSegmenter:
 
     def logits(self, net_input: NDArray[np.uint8]) -> NDArray[np.float32]:
         """(2, h/2, w/2) logits of an image already at the network's input size (sides multiples of 16)."""
-        return self._forward(normalise(net_input)[None])[0]
+        return self._forward(network_input(net_input, self.preprocessor)[None])[0]
 
 
 def _sigmoid(x: NDArray[np.float32]) -> NDArray[np.float32]:

@@ -4,7 +4,8 @@ A ROI is the object's box grown by a random 10-50 % per axis and shifted by up t
 resized to the network's ROI input square; whole-image batches come from the cached full images.
 Augmentation: the object's pixels get a random colour (per-channel gains, channel permutation,
 desaturation), the whole image a colour cast, brightness/contrast change, blur and noise, and crops
-are flipped. Inputs are normalised per crop as at inference (`segnet.normalise`).
+are shifted (mirroring what they uncover) and flipped. Inputs are read as at inference (`segnet.network_input`: the lighting preprocessing of a
+network trained with it, then normalisation per crop).
 """
 
 from __future__ import annotations
@@ -15,8 +16,11 @@ import torch
 from numpy.typing import NDArray
 
 from maris_vision.perception import segnet
+from maris_vision.perception.preprocess import Preprocessor
 from maris_vision.perception.roi import clip_roi
 from maris_vision.training.data import ARM, OBJECT, Cache, grow_box
+
+SHIFT_SHARE = 0.15  # largest shift of a sample, as a share of its side (`shift_mirrored`)
 
 
 def roi_sample(cache: Cache, i: int, rng: np.random.Generator) -> tuple[NDArray[np.uint8], NDArray[np.uint8]]:
@@ -43,6 +47,18 @@ def recolour_object(image: NDArray[np.float32], obj: NDArray[np.bool_], rng: np.
     image[obj] = pixels * gains.astype(np.float32)
 
 
+def shift_mirrored(image: NDArray[np.uint8], labels: NDArray[np.uint8], share: NDArray[np.float64]) -> tuple[NDArray[np.uint8], NDArray[np.uint8]]:
+    """The sample moved by `share` of its width and height, the uncovered band filled with its mirror image (labels alike).
+
+    Without it a network learns that its input's border is where objects end (zero padding tells it
+    where the border is) and reads an object the image border cuts as ending there (docs/decisions.md:
+    "The network trained for the sea")."""
+    h, w = labels.shape
+    shift = np.float32([[1, 0, share[0] * w], [0, 1, share[1] * h]])
+    moved = cv2.warpAffine(image, shift, (w, h), flags=cv2.INTER_NEAREST, borderMode=cv2.BORDER_REFLECT_101)
+    return moved, cv2.warpAffine(labels, shift, (w, h), flags=cv2.INTER_NEAREST, borderMode=cv2.BORDER_REFLECT_101)
+
+
 def augment(image: NDArray[np.uint8], labels: NDArray[np.uint8], rng: np.random.Generator) -> tuple[NDArray[np.uint8], NDArray[np.uint8]]:
     """Colour, blur, noise and flip augmentation of one sample."""
     x = image.astype(np.float32)
@@ -57,25 +73,27 @@ def augment(image: NDArray[np.uint8], labels: NDArray[np.uint8], rng: np.random.
         x += rng.normal(0.0, rng.uniform(1.0, 8.0), x.shape).astype(np.float32)
     out = np.clip(x, 0, 255).astype(np.uint8)
     if rng.random() < 0.5:
+        out, labels = shift_mirrored(out, labels, rng.uniform(-SHIFT_SHARE, SHIFT_SHARE, 2))
+    if rng.random() < 0.5:
         out, labels = out[:, ::-1], labels[:, ::-1]
     if rng.random() < 0.3:
         out, labels = out[::-1], labels[::-1]
     return np.ascontiguousarray(out), np.ascontiguousarray(labels)
 
 
-def network_batch(samples: list[tuple[NDArray[np.uint8], NDArray[np.uint8]]]) -> tuple[torch.Tensor, torch.Tensor]:
-    """Network inputs (N,3,H,W) and float targets (N,2,H,W) of augmented samples."""
-    x = np.stack([segnet.normalise(image) for image, _ in samples])
+def network_batch(samples: list[tuple[NDArray[np.uint8], NDArray[np.uint8]]], preprocessor: Preprocessor | None) -> tuple[torch.Tensor, torch.Tensor]:
+    """Network inputs (N,3,H,W) and float targets (N,2,H,W) of augmented samples, read as `segnet.network_input` reads them."""
+    x = np.stack([segnet.network_input(image, preprocessor) for image, _ in samples])
     y = np.stack([np.stack([(lab & OBJECT) > 0, (lab & ARM) > 0]) for _, lab in samples]).astype(np.float32)
     return torch.from_numpy(x), torch.from_numpy(y)
 
 
-def make_batch(cache: Cache, full: bool, size: int, rng: np.random.Generator) -> tuple[torch.Tensor, torch.Tensor]:
-    """One augmented batch of ROIs or of whole images."""
+def make_batch(cache: Cache, full: bool, size: int, rng: np.random.Generator, preprocessor: Preprocessor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+    """One augmented batch of ROIs or of whole images (preprocessed after augmentation, as the tracker's input would be)."""
     if full:
         idx = rng.integers(0, len(cache.full), size)
         samples = [augment(cache.full[i], cache.full_labels[i], rng) for i in idx]
     else:
         idx = rng.integers(0, len(cache.crops), size)
         samples = [augment(*roi_sample(cache, int(i), rng), rng) for i in idx]
-    return network_batch(samples)
+    return network_batch(samples, preprocessor)

@@ -22,6 +22,7 @@ from tqdm import tqdm
 
 from maris_vision.errors import MarisError
 from maris_vision.perception import segnet
+from maris_vision.perception.preprocess import Preprocessor
 from maris_vision.training.augment import make_batch
 from maris_vision.training.data import Cache, load_cache, open_split, split_scenes
 from maris_vision.training.report import write_log
@@ -45,6 +46,7 @@ class TrainConfig:
     arm_weight: float = 0.5
     seed: int = 0
     threads: int = 1
+    preprocess: bool = False  # the network reads lighting-preprocessed input (perception/preprocess.py), at training and in use
     minutes: float | None = None  # stop early (after a whole epoch) once this much time has passed
 
 
@@ -81,10 +83,11 @@ def train(
     steps_per_epoch: int = TrainConfig.steps_per_epoch,
     frame_stride: int = TrainConfig.frame_stride,
     spec: str | None = None,
+    preprocess: bool = TrainConfig.preprocess,
 ) -> dict[str, Any]:
     """Train the segmentation net on a dataset's train split; write weights, `<stem>_training.json` and `.png`."""
     config = TrainConfig(epochs=epochs, steps_per_epoch=steps_per_epoch, frame_stride=frame_stride, seed=seed,
-                         threads=threads, minutes=minutes)  # fmt: skip
+                         threads=threads, minutes=minutes, preprocess=preprocess)  # fmt: skip
     dataset_dir, out_path = Path(dataset_dir), Path(out_path)
     dataset = open_split(dataset_dir, "train")
     torch.set_num_threads(threads)
@@ -105,7 +108,8 @@ def train(
         "wall_s": round(time.monotonic() - start, 1), "torch": torch.__version__,
     }  # fmt: skip
     segnet.save_weights(
-        model, out_path, {"settings": asdict(config), "val_iou": history[-1]["val_iou"] if history else None}
+        model, out_path,
+        {"settings": asdict(config), "preprocess": config.preprocess, "val_iou": history[-1]["val_iou"] if history else None},
     )
     write_log(out_path, record)
     log.info("wrote %s (%.0f s)", out_path, record["wall_s"])
@@ -121,13 +125,14 @@ def _fit(
     total = config.epochs * config.steps_per_epoch
     schedule = torch.optim.lr_scheduler.OneCycleLR(optimiser, max_lr=config.lr, total_steps=total, pct_start=0.15)
     history: list[dict[str, float]] = []
+    preprocessor = Preprocessor() if config.preprocess else None
     bar = tqdm(total=total, desc="training", unit="step", disable=not progress)
     for epoch in range(config.epochs):
         model.train()
         losses = []
         for step in range(config.steps_per_epoch):
             full = step % config.full_every == config.full_every - 1 and bool(cache.full)
-            x, y = make_batch(cache, full, config.full_batch if full else config.batch, rng)
+            x, y = make_batch(cache, full, config.full_batch if full else config.batch, rng, preprocessor)
             loss = _loss(model(x), y, config.arm_weight)
             optimiser.zero_grad(set_to_none=True)
             loss.backward()
@@ -135,7 +140,7 @@ def _fit(
             schedule.step()
             losses.append(loss.item())
             bar.update()
-        val_iou = validate(model, val_items)
+        val_iou = validate(model, val_items, preprocessor)
         history.append({"epoch": epoch + 1, "loss": float(np.mean(losses)), "val_iou": val_iou,
                         "elapsed_s": round(time.monotonic() - start, 1)})  # fmt: skip
         bar.set_postfix(loss=f"{history[-1]['loss']:.3f}", val_iou=f"{val_iou:.3f}")

@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 
 from maris_vision.datasets.bop import BopStereoDataset
 from maris_vision.perception import segnet
+from maris_vision.perception.preprocess import Preprocessor
 from maris_vision.perception.rectify import Rectifier
 from maris_vision.perception.roi import Roi, clip_roi
 from maris_vision.rig import SIDES
@@ -78,12 +79,12 @@ def roi_iou(segmenter: segnet.ObjectSegmenter, item: EvalItem) -> float:
     return iou(prob >= 0.5, item.mask[y0:y1, x0:x1])
 
 
-def validate(model: segnet.SegNet, items: list[EvalItem]) -> float:
-    """Mean ROI IoU of the model on validation items."""
+def validate(model: segnet.SegNet, items: list[EvalItem], preprocessor: Preprocessor | None = None) -> float:
+    """Mean ROI IoU of the model, reading its input through `preprocessor`, on validation items."""
     if not items:
         return float("nan")
     model.eval()
-    segmenter = segnet.ObjectSegmenter.from_model(model)
+    segmenter = segnet.ObjectSegmenter.from_model(model, preprocessor)
     return float(np.mean([roi_iou(segmenter, item) for item in items]))
 
 

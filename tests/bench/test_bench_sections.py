@@ -27,7 +27,7 @@ WATERS = ("clear", "coastal", "turbid")
 
 def _group(translation_mm: float, ms: float) -> dict:
     return {"grasp_ready_within_1.2m": 0.97, "grasp_ready_10mm_5deg": 0.9, "rbot_5cm_5deg": 0.99, "add_s_below_0.1d": 0.95, "auc_add_s_10cm": 0.9,
-            "translation_error_mm_median": translation_mm, "rotation_error_deg_median": 0.5, "confident_but_wrong_rate": None,
+            "translation_error_mm_median": translation_mm, "rotation_error_deg_median": 0.5, "wrong_while_tracking_rate": None,
             "time_ms_mean": ms, "time_ms_p95": 2 * ms, "translation_error_mm_median_within_1m": 2.0, "locked_within_5_frames": 1.0,
             "confident_wrong_frames": 0.0}  # fmt: skip
 
@@ -48,8 +48,8 @@ def test_every_section_module_imports_and_the_sections_are_the_commands():
     for name in modules:
         importlib.import_module(f"maris_vision.bench.{name}")
     assert {"rendering", "calibration", "dataset", "segnet", "tracker_acceptance", "tracker_speed", "arm_mask", "service_load", "service_soak",
-            "tpc", "grasp", "report", "timing"} <= set(modules)  # fmt: skip
-    assert SECTIONS == ("dataset", "tracker", "rendering", "calibration", "arm_mask", "service", "service_soak", "tpc", "grasp_truth", "grasp")
+            "tpc", "grasp", "matrix", "report", "timing"} <= set(modules)  # fmt: skip
+    assert SECTIONS == ("dataset", "tracker", "matrix", "rendering", "calibration", "arm_mask", "service", "service_soak", "tpc", "grasp_truth", "grasp")
 
 
 def test_rendering_text_gives_each_pipeline_against_the_baseline():
@@ -64,7 +64,8 @@ def test_dataset_and_evaluation_texts():
     assert f"| datasets/test.yaml | {spec.scenes} x {spec.frames_per_scene} | 100 s | 4.0 | 812 MiB |" in generation
     evaluation = evaluation_text("test", {"icp-baseline": _report(20.0, 300.0)})
     assert "### `icp-baseline`" in evaluation and "| figure | clear | coastal | turbid | all |" in evaluation
-    assert "| confident but wrong (tracking, > 5 cm) | - | - | - | - |" in evaluation and "| time per frame (mean / p95) | 300 / 600 ms |" in evaluation
+    assert "| wrong while tracking (state tracking, error > 5 cm) | - | - | - | - |" in evaluation
+    assert "| time per frame (mean / p95) | 300 / 600 ms |" in evaluation
 
 
 def test_tracker_text_compares_with_icp_and_the_trained_objects():

@@ -193,7 +193,7 @@ def test_disparity_cloud_is_in_the_left_optical_frame():
     rectifier = Rectifier(rig)
     left, right = (grey(rectifier.image(side, _render_plane(side, texture))) for side in SIDES)
     params = IcpParams()
-    points = disparity_cloud(make_sgbm(params), left, right, rig, params.num_disparities)
+    points = disparity_cloud(make_sgbm(params), left, right, rig, params)
     assert len(points) > 0.5 * W * H
     distance = np.abs((points - PLANE_POINT) @ PLANE_NORMAL)
     assert np.median(distance) < 0.003 and np.percentile(distance, 90) < 0.006, np.median(distance)

@@ -141,6 +141,10 @@ def test_a_tiny_matrix_generates_and_evaluates_end_to_end(tmp_path):
     text = (out / "report.md").read_text()
     assert "too small to tell" in text and "| pool | coastal | 4 / 1 |" in text and (out / "reliability.png").is_file()
     assert "### Group `library`" in benchmark_section(out, tmp_path)
+    from maris_vision.bench.matrix import matrix_section
+
+    section = matrix_section(tmp_path / "benchmarks.md", 1, path, data, out)  # both resume: nothing left to render or evaluate
+    assert section.startswith("## The tracker on the test matrix") and "The evaluation took" in section and "### Group `library`" in section
     # the matrix's cell gives the same answers as `maris eval` on that cell's dataset alone
     single = tmp_path / "single"
     evaluate(data / "seabed-coastal-library", single)

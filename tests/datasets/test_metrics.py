@@ -12,12 +12,12 @@ from maris_vision.datasets.metrics import (
     auc,
     band,
     breakdown,
-    confident_wrong_rate,
     frame_errors,
     mspd,
     mssd,
     pose_error,
     sequence_figures,
+    wrong_while_tracking_rate,
 )
 from maris_vision.geometry import make_T, rotation_about_axis
 from maris_vision.objects.model import load_object
@@ -108,10 +108,10 @@ def test_sequence_figures_by_hand():
     ]
     figures = sequence_figures(frames)
     assert figures.initialised and figures.time_to_first_lock_s == pytest.approx(0.2)
-    assert (figures.confident_wrong_frames, figures.tracking_frames) == (1, 3)
+    assert (figures.wrong_while_tracking_frames, figures.tracking_frames) == (1, 3)
     never = sequence_figures([TrackedFrame(0.0, "searching", np.inf), TrackedFrame(0.1, "tracking", np.inf)])
-    assert not never.initialised and never.time_to_first_lock_s == np.inf and never.confident_wrong_frames == 1
-    assert confident_wrong_rate([figures, never]) == pytest.approx(2 / 4)
+    assert not never.initialised and never.time_to_first_lock_s == np.inf and never.wrong_while_tracking_frames == 1
+    assert wrong_while_tracking_rate([figures, never]) == pytest.approx(2 / 4)
 
 
 def test_bands_and_breakdown():

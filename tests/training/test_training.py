@@ -79,6 +79,25 @@ def test_training_is_deterministic(synthetic, tmp_path):
     assert all(torch.equal(runs[0][k], runs[1][k]) for k in runs[0])
 
 
+def test_a_network_trained_on_preprocessed_input_reads_its_input_the_same_way(synthetic, tmp_path, monkeypatch):
+    """`--preprocess` is recorded with the weights, and the segmenter loading them runs the same chain before the network."""
+    from maris_vision.perception import segnet
+    from maris_vision.perception.preprocess import Preprocessor
+
+    out = tmp_path / "net.pt"
+    train(synthetic, out, epochs=1, steps_per_epoch=1, progress=False, preprocess=True)
+    assert segnet.load_model(out)[1]["preprocess"] is True
+    segmenter = segnet.ObjectSegmenter(out)
+    assert isinstance(segmenter.preprocessor, Preprocessor)
+    calls = []
+    monkeypatch.setattr(Preprocessor, "__call__", lambda self, image: calls.append(image.shape) or image)
+    segmenter.probability(np.full((H, W, 3), 90, np.uint8), (10, 10, 90, 70))
+    assert calls == [(segnet.ROI_INPUT, segnet.ROI_INPUT, 3)]  # once, at the network's input size
+    plain = tmp_path / "plain.pt"
+    train(synthetic, plain, epochs=1, steps_per_epoch=1, progress=False)
+    assert segnet.ObjectSegmenter(plain).preprocessor is None
+
+
 def test_training_input_errors(tmp_path, synthetic):
     with pytest.raises(MarisError, match="not found"):
         train(tmp_path / "nothing", tmp_path / "w.pt", progress=False)

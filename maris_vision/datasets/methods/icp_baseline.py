@@ -1,5 +1,9 @@
 """`icp-baseline`: rectify, OpenCV StereoSGBM, crop around the last pose, Open3D point-to-plane ICP.
 
+The cloud holds only the pixels with texture of their own, their disparities refined by
+Lucas-Kanade steps (`roi_stereo.texture`, `roi_stereo.refine`): what the matcher fills in on a
+textureless body reads too far (docs/decisions.md: "Stereo without its bias").
+
 What a user would assemble from stock libraries, and the reference every later method is compared
 with. It tracks from the first frame's true pose: each frame's prediction is the previous estimate
 carried along by the camera's motion as navigation reports it (the object rests, the camera moves
@@ -29,7 +33,7 @@ from maris_vision.geometry import invert_T, transform_points
 from maris_vision.objects.model import ObjectModel
 from maris_vision.perception.frame import LiveFrame
 from maris_vision.perception.rectify import Rectifier
-from maris_vision.perception.roi_stereo import semi_global_matcher
+from maris_vision.perception.roi_stereo import StereoParams, refine, semi_global_matcher, texture
 from maris_vision.rig import SIDES, StereoRig
 
 # Open3D's ICP error terms by name; point-to-plane is the baseline's.
@@ -49,6 +53,9 @@ class IcpParams:
     uniqueness_ratio: int = 10
     speckle_window: int = 100  # pixels: smaller disparity blobs are removed as speckles
     speckle_range: int = 2  # px: largest disparity step inside one blob (OpenCV scales it by 16)
+    texture_min: float = StereoParams.texture_min  # mean |d/dx| over the block a disparity needs to count
+    refine_iterations: int = StereoParams.refine_iterations
+    refine_window: int = StereoParams.refine_window
     crop_radius_factor: float = 0.75  # crop sphere radius, in object diameters
     voxel_m: float = 0.005
     normal_radius_m: float = 0.015
@@ -116,7 +123,7 @@ class IcpBaseline(Method):
         t0 = time.perf_counter()
         left, right = (grey(self._rectifier.image(side, frame.rgb[side])) for side in SIDES)
         t1 = time.perf_counter()
-        points = disparity_cloud(self._sgbm, left, right, self._rig, p.num_disparities)
+        points = disparity_cloud(self._sgbm, left, right, self._rig, p)
         t2 = time.perf_counter()
         centre = transform_points(T_pred, self._centre_obj)[0]
         near = points[np.sum((points - centre) ** 2, axis=1) <= self._radius_m**2]
@@ -179,18 +186,21 @@ def grey(image: NDArray[np.uint8]) -> NDArray[np.uint8]:
 
 
 def disparity_cloud(
-    sgbm: cv2.StereoSGBM, left: NDArray[np.uint8], right: NDArray[np.uint8], rig: StereoRig, num_disparities: int
+    sgbm: cv2.StereoSGBM, left: NDArray[np.uint8], right: NDArray[np.uint8], rig: StereoRig, p: IcpParams
 ) -> NDArray[np.float64]:
-    """(N,3) points in the left optical frame from a rectified grey pair (valid disparities only).
+    """(N,3) points in the left optical frame from a rectified grey pair: its textured pixels' refined disparities.
 
     Both images are padded on the left by `num_disparities` columns so that SGBM also matches the
     band at the left border, where it would otherwise have no full disparity range.
     """
-    pad = ((0, 0), (num_disparities, 0))
-    disp16 = sgbm.compute(np.pad(left, pad), np.pad(right, pad))[:, num_disparities:]
-    disparity = disp16.astype(np.float32) / 16.0
-    xyz_rect = cv2.reprojectImageTo3D(disparity, rig.Q)
-    valid = (disp16 > 0) & np.all(np.isfinite(xyz_rect), axis=2)
+    pad = ((0, 0), (p.num_disparities, 0))
+    disp16 = sgbm.compute(np.pad(left, pad), np.pad(right, pad))[:, p.num_disparities :]
+    whole = (0, 0, left.shape[1], left.shape[0])
+    matched = np.where(disp16 > 0, disp16.astype(np.float32) / 16.0, np.nan).astype(np.float32)
+    disparity = refine(left, right, whole, matched, p.refine_window, p.refine_iterations)
+    disparity[~(texture(left, whole, p.block_size) >= p.texture_min)] = np.nan
+    xyz_rect = cv2.reprojectImageTo3D(np.nan_to_num(disparity, nan=0.0), rig.Q)
+    valid = np.isfinite(disparity) & (disparity > 0) & np.all(np.isfinite(xyz_rect), axis=2)
     # p_rect = R1 @ p_optical, so p_optical = R1.T @ p_rect: row vectors times R1.
     return xyz_rect[valid].astype(np.float64) @ rig.R1
 
