@@ -14,6 +14,7 @@ from collections import Counter
 from pathlib import Path
 
 from maris_vision.bench.report import command, machine_description
+from maris_vision.sim.grasp_trial import CONFIDENT, IN_HAND_TOLERANCE
 from maris_vision.sim.trials import run_trials
 
 GRASP_TRIALS = 100
@@ -37,6 +38,9 @@ def _table(summary: dict) -> list[str]:
         f"| joint-limit violations | {summary['joint_limit_violations']} |",
         f"| seabed collisions (hull, arm links) | {summary['seabed_collisions']} |",
         f"| largest roll/pitch during the approach | {summary['max_roll_pitch_approach_deg']:.1f} deg |",
+        f"| lift and hold: poses with confidence >= {CONFIDENT} beyond {1000 * IN_HAND_TOLERANCE[0]:.0f} mm / {IN_HAND_TOLERANCE[1]:.0f} deg "
+        f"of the truth | {summary['in_hand_confident_wrong']} of "
+        f"{summary['in_hand_frames']} frames |",
     ]
     if reasons:
         rows += ["", "Failures: " + "; ".join(f"{n} x {reason}" for reason, n in reasons.most_common())]

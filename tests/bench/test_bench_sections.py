@@ -107,10 +107,11 @@ def test_service_texts():
 def test_grasp_text_counts_successes_per_water_and_failures_by_reason():
     records = [{"spec": {"water": "clear"}, "success": True, "reason": ""}, {"spec": {"water": "turbid"}, "success": False, "reason": "search"}]
     summary = {"records": records, "trials": 2, "success_rate": 0.5, "time_to_grasp_s": {"mean": 30.0, "p90": None}, "joint_limit_violations": 0,
-               "seabed_collisions": 0, "max_roll_pitch_approach_deg": 2.34}  # fmt: skip
+               "seabed_collisions": 0, "max_roll_pitch_approach_deg": 2.34, "in_hand_frames": 110, "in_hand_confident_wrong": 3}  # fmt: skip
     text = grasp_text(summary, "service", 2, 2, Path("out/g"))
     assert text.startswith("## Closed-loop grasps, vision through the pose service\n\nCommand: `make bench` (`maris bench --only grasp --grasp-dir out/g`;")
     assert "--pose-source service --workers 2 --out out/g/service --resume`)" in text
+    assert "| lift and hold: poses with confidence >= 0.5 beyond 10 mm / 5 deg of the truth | 3 of 110 frames |" in text
     assert "| success, turbid | 0 / 1 |" in text and "| time to grasp, mean / p90 | 30.0 s / - |" in text and text.endswith("Failures: 1 x search")
     assert "`maris bench --only grasp_truth`" in grasp_text(summary, "truth", 2, 2, None)
 
