@@ -16,7 +16,8 @@ import numpy as np
 import trimesh
 import yaml
 from numpy.typing import NDArray
-from scipy.spatial import ConvexHull
+from scipy.spatial import ConvexHull, QhullError
+from scipy.spatial.distance import cdist
 
 from maris_vision.geometry import make_T, quat_xyzw_from_matrix, rotation_about_axis
 
@@ -80,12 +81,28 @@ def rounded(values, digits: int = 7) -> list[float]:
 
 
 def mesh_diameter(vertices: NDArray[np.float64]) -> float:
-    """BOP diameter: the largest distance between two vertices (searched on the convex hull)."""
+    """BOP diameter: the largest distance between two vertices, searched among the extreme ones (the hull's)."""
+    pts = _extreme_points(np.unique(np.asarray(vertices, dtype=float), axis=0))
+    # Blocks of rows keep the distance matrix small for a hull of many thousand vertices.
+    return float(max(cdist(pts[i : i + 1024], pts).max() for i in range(0, len(pts), 1024)))
+
+
+def _extreme_points(pts: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The vertices of the convex hull of a point set, in the plane or on the line it spans if it is flat."""
+    if len(pts) < 3:
+        return pts
+    centred = pts - pts.mean(axis=0)
+    _, singular, axes = np.linalg.svd(centred, full_matrices=False)
+    rank = int(np.sum(singular > 1e-9 * max(singular[0], 1e-300)))
     try:
-        pts = trimesh.convex.convex_hull(vertices).vertices
-    except Exception:  # a flat or degenerate vertex set has no 3-D hull: search all vertices
-        pts = np.unique(vertices, axis=0)
-    return float(max(np.linalg.norm(pts - p, axis=1).max() for p in pts))
+        if rank == 3:
+            return pts[ConvexHull(pts).vertices]
+        if rank == 2:
+            return pts[ConvexHull(centred @ axes[:2].T).vertices]
+    except QhullError:  # nearly flat beyond what the rank test saw: every point is a candidate
+        return pts
+    along = centred @ axes[0]
+    return pts[[int(np.argmin(along)), int(np.argmax(along))]]
 
 
 def resample(points: NDArray[np.float64], max_edge: float = MAX_EDGE_M) -> NDArray[np.float64]:

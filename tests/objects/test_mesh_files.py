@@ -5,6 +5,7 @@ import pytest
 import trimesh
 
 from maris_vision.errors import MarisError
+from maris_vision.objects.meshing import mesh_diameter
 from maris_vision.objects.model import load_object
 
 
@@ -81,3 +82,13 @@ def test_a_mesh_without_faces_is_an_error_naming_the_file(tmp_path, text):
     with pytest.raises(MarisError, match="no triangles") as err:
         load_object(path)
     assert err.value.path == path and str(path) in str(err.value)
+
+
+def test_the_diameter_is_the_largest_vertex_distance_for_solid_flat_and_straight_vertex_sets():
+    """On the hull of a solid, in the plane of a flat set (50 000 vertices, no 3-D hull), along a line, and for one point."""
+    assert mesh_diameter(trimesh.creation.box((0.1, 0.2, 0.3)).vertices) == pytest.approx(np.linalg.norm([0.1, 0.2, 0.3]))
+    corners = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]])
+    inside = np.c_[np.random.default_rng(0).uniform(0.1, 0.9, (50_000, 2)), np.zeros(50_000)]
+    assert mesh_diameter(np.vstack([inside, corners])) == pytest.approx(np.sqrt(2))
+    assert mesh_diameter(np.c_[np.linspace(0, 2, 1000), np.zeros((1000, 2))]) == pytest.approx(2.0)
+    assert mesh_diameter(corners[:3]) == pytest.approx(np.sqrt(2)) and mesh_diameter(np.zeros((5, 3))) == 0.0
