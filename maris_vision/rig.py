@@ -92,6 +92,14 @@ class StereoRig:
         """Distortion coefficients (k1 k2 p1 p2 k3) of 'left' or 'right'."""
         return {"left": self.D1, "right": self.D2}[side]
 
+    def left_disparity(self, depth: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The left rectified image's disparity (px) from its depth map: z of the left optical frame at each rectified pixel."""
+        h, w = depth.shape
+        u, v = np.meshgrid(np.arange(w), np.arange(h))
+        rays = np.stack([u, v, np.ones_like(u)], -1).reshape(-1, 3) @ np.linalg.inv(self.P1[:3, :3]).T @ self.R1  # optical frame
+        points = rays / rays[:, 2:3] * np.asarray(depth, dtype=float).reshape(-1, 1)
+        return (-self.P2[0, 3] / (points @ self.R1.T)[:, 2]).reshape(h, w)
+
     def rectification_maps(self, side: str, map_type: int = cv2.CV_32FC1) -> tuple[NDArray, NDArray]:
         """`cv2.remap` maps that undistort and rectify a raw image of 'left' or 'right'."""
         R, P = {"left": (self.R1, self.P1), "right": (self.R2, self.P2)}[side]

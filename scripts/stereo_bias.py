@@ -24,18 +24,9 @@ from maris_vision.datasets.bop import BopStereoDataset
 from maris_vision.perception.evidence import EvidenceImage
 from maris_vision.perception.rectify import Rectifier
 from maris_vision.perception.roi_stereo import ObjectStereo, RoiStereo, StereoParams, object_only, texture
-from maris_vision.rig import SIDES, StereoRig
+from maris_vision.rig import SIDES
 
 VARIANTS = ("matcher alone", "refined", "refined, textured")
-
-
-def true_disparity(depth_rectified: np.ndarray, rig: StereoRig) -> np.ndarray:
-    """The left rectified image's disparity from its (nearest-neighbour rectified) depth, z of the left optical frame."""
-    h, w = depth_rectified.shape
-    u, v = np.meshgrid(np.arange(w), np.arange(h))
-    rays = np.stack([u, v, np.ones_like(u)], -1).reshape(-1, 3) @ np.linalg.inv(rig.P1[:3, :3]).T @ rig.R1
-    points = rays / rays[:, 2:3] * depth_rectified.reshape(-1, 1)
-    return (-rig.P2[0, 3] / (points @ rig.R1.T)[:, 2]).reshape(h, w)
 
 
 def main() -> None:
@@ -60,7 +51,7 @@ def main() -> None:
             rectified = {side: rectifier.image(side, sample.rgb[side]) for side in SIDES}
             reach = {side: cv2.dilate(masks[side].astype(np.uint8), np.ones((5, 5), np.uint8)) for side in SIDES}
             evidence = {side: EvidenceImage.of(reach[side].astype(np.float32), (0, 0, *rig.size), None) for side in SIDES}
-            truth = true_disparity(rectifier.labels("left", sample.depth["left"].astype(np.float32)), rig)
+            truth = rig.left_disparity(rectifier.labels("left", sample.depth["left"].astype(np.float32)))
             ys, xs = np.nonzero(masks["left"])
             roi = (max(0, xs.min() - 10), max(0, ys.min() - 10), min(rig.size[0], xs.max() + 10), min(rig.size[1], ys.max() + 10))
             depth = fB / np.median(truth[masks["left"]])

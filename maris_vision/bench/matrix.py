@@ -18,6 +18,8 @@ import time
 from pathlib import Path
 
 from maris_vision.bench.report import command, machine_line
+from maris_vision.datasets.matrix import generate_matrix
+from maris_vision.datasets.matrix_eval import benchmark_section, evaluate_matrix
 from maris_vision.paths import PROJECT_ROOT
 
 MATRIX = "matrix_test"
@@ -28,9 +30,6 @@ REPORT_DIR = PROJECT_ROOT / "out" / "matrix_test_eval"
 def matrix_section(page: Path, workers: int | None = None, matrix: str | Path = MATRIX, data_dir: Path = DATA_DIR,
                    report_dir: Path = REPORT_DIR) -> str:  # fmt: skip
     """Render (resuming) and evaluate the test matrix (or `matrix`), and return its report as the page's section."""
-    from maris_vision.datasets.matrix import generate_matrix
-    from maris_vision.datasets.matrix_eval import benchmark_section, evaluate_matrix
-
     workers = workers or os.cpu_count() or 1
     generate_matrix(matrix, data_dir, workers=workers)
     start = time.monotonic()

@@ -54,6 +54,7 @@ class DisparityImage:
     disparity: NDArray[np.float32]
     x0: int
     y0: int
+
     def at(self, uv: NDArray[np.float64]) -> NDArray[np.float64]:
         """Disparity at the nearest pixel of each (u, v), NaN outside the ROI or where invalid."""
         h, w = self.disparity.shape

@@ -195,7 +195,7 @@ class ObjectSegmenter:
         self.weights = Path(weights) if weights is not None else DEFAULT_WEIGHTS
         model, self.meta = load_model(self.weights)
         # A network trained on preprocessed input (`maris train --preprocess`) must read it the same way.
-        self.preprocessor = Preprocessor() if self.meta.get("preprocess") else None
+        self.preprocessor = Preprocessor() if self.meta.get("settings", {}).get("preprocess") else None
         self._forward: Callable[[NDArray[np.float32]], NDArray[np.float32]] = OpenCVNet(to_onnx(model))
 
     @classmethod

@@ -4,8 +4,9 @@ A ROI is the object's box grown by a random 10-50 % per axis and shifted by up t
 resized to the network's ROI input square; whole-image batches come from the cached full images.
 Augmentation: the object's pixels get a random colour (per-channel gains, channel permutation,
 desaturation), the whole image a colour cast, brightness/contrast change, blur and noise, and crops
-are shifted (mirroring what they uncover) and flipped. Inputs are read as at inference (`segnet.network_input`: the lighting preprocessing of a
-network trained with it, then normalisation per crop).
+are shifted (mirroring what they uncover) and flipped. Inputs are read as at inference
+(`segnet.network_input`: the lighting preprocessing of a network trained with it, then
+normalisation per crop).
 """
 
 from __future__ import annotations
@@ -60,7 +61,7 @@ def shift_mirrored(image: NDArray[np.uint8], labels: NDArray[np.uint8], share: N
 
 
 def augment(image: NDArray[np.uint8], labels: NDArray[np.uint8], rng: np.random.Generator) -> tuple[NDArray[np.uint8], NDArray[np.uint8]]:
-    """Colour, blur, noise and flip augmentation of one sample."""
+    """Colour, blur, noise, mirrored-shift and flip augmentation of one sample."""
     x = image.astype(np.float32)
     recolour_object(x, (labels & OBJECT) > 0, rng)
     mean = x.reshape(-1, 3).mean(axis=0)

@@ -109,7 +109,7 @@ def train(
     }  # fmt: skip
     segnet.save_weights(
         model, out_path,
-        {"settings": asdict(config), "preprocess": config.preprocess, "val_iou": history[-1]["val_iou"] if history else None},
+        {"settings": asdict(config), "val_iou": history[-1]["val_iou"] if history else None},
     )
     write_log(out_path, record)
     log.info("wrote %s (%.0f s)", out_path, record["wall_s"])

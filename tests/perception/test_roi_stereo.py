@@ -10,7 +10,7 @@ from maris_vision.datasets.bop import BopStereoDataset
 from maris_vision.perception.evidence import EvidenceImage
 from maris_vision.perception.rectify import Rectifier
 from maris_vision.perception.roi_stereo import ObjectStereo, RoiStereo, StereoParams, object_only, texture
-from maris_vision.rig import SIDES, StereoRig
+from maris_vision.rig import SIDES
 
 H, W = 240, 320
 BACKGROUND_DISPARITY, DISC_DISPARITY = 18, 30
@@ -69,16 +69,6 @@ def test_refinement_reads_a_sub_pixel_disparity_exactly():
     assert np.nanmedian(np.abs(refined - truth)) < np.nanmedian(np.abs(matched - truth))
 
 
-def _true_disparity(sample, rig: StereoRig, rectifier: Rectifier) -> np.ndarray:
-    """The left rectified image's true disparity from the rendered depth (z of the left optical frame)."""
-    depth = rectifier.labels("left", sample.depth["left"].astype(np.float32))
-    h, w = depth.shape
-    u, v = np.meshgrid(np.arange(w), np.arange(h))
-    rays = np.stack([u, v, np.ones_like(u)], -1).reshape(-1, 3) @ np.linalg.inv(rig.P1[:3, :3]).T @ rig.R1  # optical frame
-    points = rays / rays[:, 2:3] * depth.reshape(-1, 1)
-    return (-rig.P2[0, 3] / (points @ rig.R1.T)[:, 2]).reshape(h, w)
-
-
 @pytest.fixture(scope="module")
 def clear_pool(tmp_path_factory) -> Path:
     """Three plain library objects in clear pool water at 0.8-1.5 m, rendered (2 frames each)."""
@@ -113,7 +103,7 @@ def test_object_stereo_bias_on_rendered_plain_bodies(clear_pool):
             # Evidence as the network gives it: reaching a pixel or two past the outline.
             reach = {side: cv2.dilate(masks[side].astype(np.uint8), np.ones((5, 5), np.uint8)) for side in SIDES}
             evidence = {side: EvidenceImage.of(reach[side].astype(np.float32), (0, 0, *rig.size), None) for side in SIDES}
-            truth = _true_disparity(sample, rig, rectifier)
+            truth = rig.left_disparity(rectifier.labels("left", sample.depth["left"].astype(np.float32)))
             ys, xs = np.nonzero(masks["left"])
             roi = (max(0, xs.min() - 8), max(0, ys.min() - 8), min(rig.size[0], xs.max() + 8), min(rig.size[1], ys.max() + 8))
             depth = fB / np.median(truth[masks["left"]])

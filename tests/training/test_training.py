@@ -86,7 +86,7 @@ def test_a_network_trained_on_preprocessed_input_reads_its_input_the_same_way(sy
 
     out = tmp_path / "net.pt"
     train(synthetic, out, epochs=1, steps_per_epoch=1, progress=False, preprocess=True)
-    assert segnet.load_model(out)[1]["preprocess"] is True
+    assert segnet.load_model(out)[1]["settings"]["preprocess"] is True
     segmenter = segnet.ObjectSegmenter(out)
     assert isinstance(segmenter.preprocessor, Preprocessor)
     calls = []
