@@ -21,6 +21,8 @@ from maris_vision.objects.model import ObjectModel
 
 _OUTSIDE_TEST_PX = 2.0  # how far off the edge the filled silhouette is probed to tell outer edges
 FIXED_POINT_LIMIT = 2.0**30  # outline vertices beyond this (1/16 px units) are not drawn: int32 would wrap them
+RUN_CAP_PX = 96.0  # the contour's inside and outside runs are measured up to this far (the reach of an 8 px line)
+RUN_SAMPLES_PX = np.r_[np.arange(1.0, 25.0), np.arange(26.0, 49.0, 2.0), np.arange(52.0, RUN_CAP_PX + 1.0, 4.0)]
 
 
 @dataclass(frozen=True)
@@ -31,6 +33,16 @@ class Contour:
     uv: NDArray[np.float64]  # (N,2) their projections at the pose they were computed for
     normals_uv: NDArray[np.float64]  # (N,2) unit outward normals of the silhouette, image plane
     silhouette: NDArray[np.uint8]  # (H,W) filled silhouette at that pose, 1 inside
+    # How far (px, up to RUN_CAP_PX) the silhouette stays inside from each point along its inward
+    # normal, and outside along its outward one: a wheel's rim or a spoke is a few pixels thick, and a
+    # correspondence line longer than that crosses both of its edges (`RegionModality`).
+    inside_run_px: NDArray[np.float64]
+    outside_run_px: NDArray[np.float64]
+
+    def subset(self, index: NDArray[np.int64] | slice) -> Contour:
+        """The contour points `index` selects, on the same silhouette."""
+        return Contour(self.points_obj[index], self.uv[index], self.normals_uv[index], self.silhouette,
+                       self.inside_run_px[index], self.outside_run_px[index])  # fmt: skip
 
 
 def projection(P: NDArray[np.float64], X: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -125,7 +137,8 @@ class Body:
             idx = idx[np.linspace(0, len(idx) - 1, max_points).astype(int)]
         e = outline[edge[idx]]
         points = self.vertices[e[:, 0]] + frac[idx, None] * (self.vertices[e[:, 1]] - self.vertices[e[:, 0]])
-        return Contour(points, uv[idx], normal[idx], silhouette)
+        inside, outside = run_lengths(silhouette, uv[idx], normal[idx])
+        return Contour(points, uv[idx], normal[idx], silhouette, inside, outside)
 
 
     def silhouette(self, T_rect_obj: NDArray[np.float64], P: NDArray[np.float64], size: tuple[int, int]) -> NDArray[np.uint8]:
@@ -212,6 +225,22 @@ def fill_outline(starts: NDArray[np.float64], ends: NDArray[np.float64], size: t
     winding = np.cumsum(steps.reshape(r1 - r0, c1 - c0 + 1)[:, : c1 - c0], axis=1)
     mask[r0:r1, c0:c1] = winding != 0
     return mask
+
+
+def run_lengths(silhouette: NDArray[np.uint8], uv: NDArray[np.float64], normals: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """For outline points `uv` with outward `normals`: how many pixels the silhouette stays 1 along the
+    inward normal and 0 along the outward one, up to RUN_CAP_PX (off the image a run goes on, since the
+    outline there is cut, not ended). Pixel by pixel near the point, where a thin part's width matters, then
+    coarser: a run matters only to within a line's sample spacing, and long runs only to the coarse lines."""
+    runs = []
+    for sign, value in ((-1.0, 1), (1.0, 0)):
+        samples = uv[:, None, :] + sign * RUN_SAMPLES_PX[None, :, None] * normals[:, None, :]
+        state = _inside(silhouette, samples.reshape(-1, 2)).reshape(len(uv), len(RUN_SAMPLES_PX))
+        ended = (state >= 0) & (state != value)
+        ended[:, 0] = False  # a pixel off the point may still be one its own edge crosses (drawn into the silhouette)
+        first = np.argmax(ended, axis=1)
+        runs.append(np.where(ended.any(axis=1), RUN_SAMPLES_PX[np.maximum(first - 1, 0)], RUN_CAP_PX))
+    return runs[0], runs[1]
 
 
 def _inside(mask: NDArray[np.uint8], uv: NDArray[np.float64]) -> NDArray[np.int64]:

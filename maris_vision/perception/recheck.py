@@ -34,7 +34,7 @@ class RecheckParams:
     # count down: a re-check once the count reaches `after`. A wrong lock's confidence blips up now and then
     # (a frame whose outline happens to fit), which must not restart the count.
     after: int = 4
-    below: float = 0.1
+    below: float = 0.3
     # Each re-check that leaves the track standing doubles the run the next one waits for (until a
     # replacement or a new lock): a track that stays doubtful but right costs a few re-checks, not one every `after` frames.
     backoff: float = 2.0

@@ -73,7 +73,7 @@ def test_the_lines_at_an_end_drawn_inside_the_border_give_no_equations(cut_pipe)
     contour = body.contour(T, rig.P1, rig.size)
     rim = np.flatnonzero((contour.uv[:, 0] < 60.0) & (contour.normals_uv[:, 0] < -0.7))  # pointing off the border
     assert len(rim) >= 3
-    only_rim = type(contour)(contour.points_obj[rim], contour.uv[rim], contour.normals_uv[rim], contour.silhouette)
+    only_rim = contour.subset(rim)
     for step_px in (4.0, 2.0, 1.0):
         equations = left.equations(T, Measurements(evidence), Iteration(step_px, {"left": only_rim}))
         assert equations.count == 0 and not equations.H.any()

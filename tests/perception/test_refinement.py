@@ -5,12 +5,13 @@ import numpy as np
 import pytest
 import trimesh
 from scipy.linalg import expm
+from scipy.spatial.transform import Rotation
 
 from maris_vision.errors import MarisError
 from maris_vision.geometry import make_T, rotation_about_axis, se3_exp, skew
 from maris_vision.objects.model import load_object
 from maris_vision.paths import DEFAULT_RIG
-from maris_vision.perception.body import Body, projection
+from maris_vision.perception.body import RUN_CAP_PX, Body, projection
 from maris_vision.perception.evidence import EvidenceImage
 from maris_vision.perception.modalities.base import Iteration, Measurements, Modality, NormalEquations, twist_rows
 from maris_vision.perception.modalities.depth import DepthModality
@@ -154,7 +155,7 @@ def test_huber_weights_bound_the_pull_of_a_far_edge(pipe):
     T = _pose()
     contour = pipe.contour(T, RIG.P1, RIG.size)
     ev = _evidence(pipe, T)["left"]
-    one = type(contour)(contour.points_obj[:1], contour.uv[:1], contour.normals_uv[:1], contour.silhouette)
+    one = contour.subset(slice(0, 1))
     # The line's edge where the true one is, then pushed 6 samples outward by a blob next to it.
     u, v = np.round(one.uv[0] + 4.0 * one.normals_uv[0]).astype(int)
     prob = ev.probability.copy()
@@ -180,6 +181,48 @@ def test_gauss_newton_converges_from_a_perturbed_pose(name):
     err_t = np.linalg.norm(refined.T_rect_obj[:3, 3] - T_true[:3, 3])
     assert err_t < 0.006  # 0.4 % of the range: what the evidence's own rasterisation error allows
     assert min(silhouette_iou(refined.contours[s].silhouette, _evidence(body, T_true)[s]) for s in PROJECTIONS) > 0.9
+
+
+def _wheel_pose() -> np.ndarray:
+    """The valve wheel on the floor seen from about 50 deg above it, 1.5 m away: its rim a few pixels thick."""
+    return make_T(rotation_about_axis([1.0, 0.0, 0.0], np.radians(-130.0)), [0.02, 0.01, 1.5])
+
+
+def test_a_coarse_line_across_a_thin_bar_fits_the_bar_not_a_step():
+    """A bar 6 px wide seen by a line sampled 4 px apart: a step slid over it lands between the bar's two edges,
+    the bar's own profile (its runs) finds the near edge."""
+    w, h = RIG.size
+    prob = np.full((h, w), 0.05, np.float32)
+    prob[:, 300:306] = 0.95  # the bar: object from column 300 to 305, its outer edge at u = 305.5
+    evidence = EvidenceImage.of(prob, (0, 0, w, h), None)
+    uv, normal = np.array([[305.5, 240.0]]), np.array([[1.0, 0.0]])
+    runs = (np.array([6.0]), np.array([200.0]))
+    as_step = LEFT.fit_lines(uv, normal, evidence, 4.0)
+    as_bar = LEFT.fit_lines(uv, normal, evidence, 4.0, runs)
+    assert abs(as_bar.displacement[0]) < 1.0
+    assert abs(as_step.displacement[0]) > 2.0
+
+
+def test_the_contour_measures_how_thick_the_silhouette_is_behind_each_point():
+    wheel = Body(load_object("valve_wheel"))
+    contour = wheel.contour(_wheel_pose(), RIG.P1, RIG.size)
+    assert np.all(contour.inside_run_px >= 1) and np.all(contour.outside_run_px >= 1)
+    assert np.median(contour.inside_run_px) < 20  # rim and spokes: thin
+    pipe = Body(load_object("pipe_orange")).contour(_pose(), RIG.P1, RIG.size)
+    assert np.median(pipe.inside_run_px) > 25 and np.median(pipe.outside_run_px) == RUN_CAP_PX
+
+
+def test_a_wheel_stays_where_its_evidence_is_and_returns_there_from_off_it():
+    """The rim and spokes are thinner than a coarse line: fitted as steps, the coarse spacings pulled the
+    wheel tens of millimetres and degrees off even from its true pose."""
+    wheel = Body(load_object("valve_wheel"))
+    T_true = _wheel_pose()
+    evidence = Measurements(_evidence(wheel, T_true))
+    optimizer = Optimizer(wheel, PROJECTIONS, RIG.size, UNBIASED)
+    for start in (T_true, T_true @ se3_exp([0.1, -0.08, 0.05, 0.01, -0.01, 0.02])):
+        refined = optimizer.refine(start, evidence)
+        rotation = Rotation.from_matrix(T_true[:3, :3].T @ refined.T_rect_obj[:3, :3]).magnitude()
+        assert np.linalg.norm(refined.T_rect_obj[:3, 3] - T_true[:3, 3]) < 0.006 and np.degrees(rotation) < 1.0
 
 
 def test_refinement_stops_early_once_its_steps_are_negligible(pipe):
@@ -209,8 +252,8 @@ def test_the_pipe_does_not_spin_about_its_axis(pipe):
     T_true = _pose()
     optimizer = Optimizer(pipe, PROJECTIONS, RIG.size, UNBIASED)
     refined = optimizer.refine(T_true, Measurements(_evidence(pipe, T_true)))
-    spin = np.linalg.inv(T_true[:3, :3]) @ refined.T_rect_obj[:3, :3]
-    assert np.degrees(np.arccos(np.clip((np.trace(spin) - 1) / 2, -1, 1))) < 0.5
+    rotation = Rotation.from_matrix(T_true[:3, :3].T @ refined.T_rect_obj[:3, :3]).as_rotvec()  # object frame
+    assert abs(np.degrees(rotation @ pipe.symmetry_axes[0])) < 0.05
 
 
 def test_covariance_reports_the_unobservable_spin_as_unconstrained(pipe):
@@ -360,7 +403,7 @@ def test_a_line_whose_edge_may_lie_off_the_image_gives_no_equations(pipe):
     for step_px in (4.0, 2.0, 1.0):
         lines = _lines(LEFT, T, contour, evidence["left"], step_px)
         assert len(lines.index) > 100 and not np.isin(rim, lines.index).any()
-        only_rim = type(contour)(contour.points_obj[rim], contour.uv[rim], contour.normals_uv[rim], contour.silhouette)
+        only_rim = contour.subset(rim)
         equations = LEFT.equations(T, Measurements(evidence), Iteration(step_px, {"left": only_rim}))
         assert equations.count == 0 and not equations.H.any() and not equations.g.any()
 

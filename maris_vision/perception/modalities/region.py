@@ -14,6 +14,13 @@ the border with a confident variance. So a line's posterior is judged on the edg
 can test: a line whose edge may well lie off the image is dropped (M3T drops every line that leaves
 the image; that also loses the edges seen just inside the border), the others are fitted over the
 offsets in view.
+
+A thin part (a wheel's rim, a spoke, the gap between two spokes) is crossed by a coarse line from
+edge to edge: a single step fits neither edge, and the line pulls the outline into the part. So a
+line whose contour point has a short run of silhouette inside it or of background outside it (the
+contour's runs, measured on the silhouette at the pose) slides that profile instead of a step: the
+part's far edge, and the next part beyond the gap, move with the near one (docs/decisions.md:
+"Lines across thin parts").
 """
 
 from __future__ import annotations
@@ -76,8 +83,13 @@ class RegionModality(Modality):
         self._offsets = np.arange(params.offset_margin, n - params.offset_margin)
         self._step_models: dict[float, NDArray[np.float32]] = {}
 
-    def fit_lines(self, uv: NDArray[np.float64], normals: NDArray[np.float64], evidence: EvidenceImage, step_px: float) -> LineFit:
-        """Fit the step on the lines through `uv` along `normals`, samples `step_px` apart."""
+    def fit_lines(self, uv: NDArray[np.float64], normals: NDArray[np.float64], evidence: EvidenceImage, step_px: float,
+                  runs_px: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None) -> LineFit:  # fmt: skip
+        """Fit the step on the lines through `uv` along `normals`, samples `step_px` apart.
+
+        `runs_px`: per line, how far the silhouette stays inside along the inward normal and outside
+        along the outward one (`Contour.inside_run_px`, `outside_run_px`); a line with a short run is
+        fitted with that profile instead of a step."""
         p = self.params
         if len(uv) == 0:  # the body projects outside the image: no lines
             return LineFit(np.zeros(0, np.int64), np.zeros(0), np.zeros(0))
@@ -102,6 +114,12 @@ class RegionModality(Modality):
         # construction; docs/decisions.md: "Line fits in float32, without logarithms").
         like = (2.0 * prob - 1.0)[:, :, None] * h[None]
         like += (1.0 - prob)[:, :, None]
+        if runs_px is not None:
+            inside, outside = (r[usable] / step_px for r in runs_px)
+            thin = np.flatnonzero(np.minimum(inside, outside) < self._reach(step_px))
+            if len(thin):
+                profile = self._profile_model(step_px, inside[thin], outside[thin])
+                like[thin] = (2.0 * prob[thin] - 1.0)[:, :, None] * profile + (1.0 - prob[thin])[:, :, None]
         likelihood = _product_over_samples(like).astype(np.float64)
         # An edge offset off the image is one the samples cannot test: where the posterior puts much of
         # its mass there, the line says only that the edge lies somewhere beyond the border (the object's
@@ -126,13 +144,31 @@ class RegionModality(Modality):
             self._step_models[step_px] = h
         return h
 
+    def _reach(self, step_px: float) -> float:
+        """The run (in samples) beyond which a part's far edge no longer changes any sample's share: the
+        farthest sample from the farthest offset, and the smoothed step's tail."""
+        return float(self._steps[-1]) + 2.0 * max(self.params.slope_px / step_px, 0.5)
+
+    def _profile_model(self, step_px: float, inside: NDArray[np.float64], outside: NDArray[np.float64]) -> NDArray[np.float32]:
+        """h[line, sample, offset] for lines whose silhouette is `inside` samples thick behind the edge and
+        `outside` samples wide in front of it: object from the far edge to the edge, background to the next part."""
+        slope = max(self.params.slope_px / step_px, 0.5)
+        y = (self._steps[:, None] - self._steps[self._offsets][None, :])[None]  # sample's position past the edge
+
+        def within(x: NDArray[np.float64]) -> NDArray[np.float64]:
+            return 0.5 - 0.5 * np.tanh(x / (2.0 * slope))  # 1 before the step at x = 0, 0 after it
+
+        h = within(y) - within(y + inside[:, None, None]) + 1.0 - within(y - outside[:, None, None])
+        return np.clip(h, 0.0, 1.0).astype(np.float32)
+
     def equations(self, T_rect_obj: NDArray[np.float64], measurements: Measurements, iteration: Iteration) -> NormalEquations:
         """Normal equations that move each contour point of this camera, projected at T_rect_obj, onto its line's edge."""
         P, contour = self.P, iteration.contours[self.side]
         R, t = T_rect_obj[:3, :3], T_rect_obj[:3, 3]
         X = contour.points_obj @ R.T + t
         uv = projection(P, X)
-        lines = self.fit_lines(uv, contour.normals_uv, measurements.evidence[self.side], iteration.step_px)
+        runs = (contour.inside_run_px, contour.outside_run_px)
+        lines = self.fit_lines(uv, contour.normals_uv, measurements.evidence[self.side], iteration.step_px, runs)
         if len(lines.index) == 0:
             return NormalEquations.zero()
         i = lines.index
