@@ -30,6 +30,9 @@ class PoseEstimate:
     timings_ms: dict[str, float] = field(default_factory=dict)  # per stage, and `total`
     reason: str = ""  # why the estimate is not trusted, if it is not
     refused: bool = False  # the frame itself was unusable (bad input): nothing was computed from it
+    # The measures a tracked frame's confidence is computed from (the tracker's names: silhouette IoU,
+    # stability, ...), kept for its calibration (`maris eval` records them); empty where there are none.
+    cues: dict[str, float] = field(default_factory=dict)
 
     @classmethod
     def unavailable(cls, reason: str) -> PoseEstimate:

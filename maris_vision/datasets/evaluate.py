@@ -125,6 +125,7 @@ def _record(scene_id, sample, gt, model, symmetry, conditions, estimate: PoseEst
         time_ms=elapsed_ms,
         errors=errors,
         T_est=estimate.T_cam_left_obj.tolist() if estimate is not None else None,
+        cues=dict(estimate.cues) if estimate is not None else {},
     )
 
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from maris_vision.datasets.metrics import WRONG_ERROR_M, FrameErrors
 
@@ -29,6 +29,7 @@ class FrameRecord:
     time_ms: float
     errors: FrameErrors | None
     T_est: list[list[float]] | None
+    cues: dict[str, float] = field(default_factory=dict)  # what the confidence was computed from (`PoseEstimate.cues`)
 
     @classmethod
     def from_json(cls, row: dict) -> FrameRecord:

@@ -296,8 +296,11 @@ class Tracker:
                 self.evidence.update(side, view.rectified[side], refined.contours[side].silhouette, None if view.masks is None else view.masks[side])
             self._remember_orientation(refined, detected=fallback is None)
             # A pose that barely beat a distinct rival is unsure however well it fits (`hypotheses.py`).
-            confidence = confidence_from_iou(iou) * steady * self._settled / self.config.settle_frames * self._decisiveness
-            return self._estimate("tracking", confidence, timings)
+            settled = self._settled / self.config.settle_frames
+            confidence = confidence_from_iou(iou) * steady * settled * self._decisiveness
+            cues = {"iou": iou, "stability": steady, "settled": settled, "decisiveness": self._decisiveness,
+                    "depth_m": float(refined.T_rect_obj[2, 3])}  # fmt: skip
+            return self._estimate("tracking", confidence, timings, cues=cues)
         self._rejections += 1
         if fallback is not None:
             self._T_rect_obj = fallback  # carried by the camera's motion until the evidence agrees again
@@ -323,12 +326,13 @@ class Tracker:
         estimate.timings_ms["total"] = sum(v for k, v in estimate.timings_ms.items() if k != "total")
         return estimate
 
-    def _estimate(self, state: str, confidence: float, timings: dict[str, float], reason: str = "", refused: bool = False) -> PoseEstimate:
+    def _estimate(self, state: str, confidence: float, timings: dict[str, float], reason: str = "", refused: bool = False,
+                  cues: dict[str, float] | None = None) -> PoseEstimate:  # fmt: skip
         T = None if self._T_rect_obj is None else invert_T(self._T_rect_cam) @ self._T_rect_obj
         if self.grip is not None and self.grip.doubted:  # the object may be in the hand, which this resting estimate ignores
             confidence, reason = 0.0, reason or "the gripper has closed away from the tracked pose: the object may be in the hand"
         timings["total"] = sum(timings.values())
-        return PoseEstimate(T, state, confidence, self._covariance.copy(), timings, reason, refused)
+        return PoseEstimate(T, state, confidence, self._covariance.copy(), timings, reason, refused, cues or {})
 
     def _input_problem(self, frame: LiveFrame) -> str | None:
         """What makes this frame unusable, or None."""
