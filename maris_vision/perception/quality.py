@@ -31,6 +31,13 @@ def silhouette_iou(silhouette: NDArray[np.uint8], evidence: EvidenceImage) -> fl
     return float(np.count_nonzero(sil & obj) / union) if union else 0.0
 
 
+def track_quality(cues: dict[str, float]) -> float:
+    """A tracked frame's confidence in [0, 1] from its cues (`Tracker`'s `PoseEstimate.cues`): the silhouette
+    IoU's ramp times the refinement's stability, the share of the settling ramp done after a lock and the
+    decisiveness of the last comparison of hypotheses."""
+    return confidence_from_iou(cues["iou"]) * cues["stability"] * cues["settled"] * cues["decisiveness"]
+
+
 def confidence_from_iou(iou: float, low: float = 0.6, high: float = 0.85) -> float:
     """Confidence in [0, 1]: 0 below IoU `low`, 1 above `high`, linear between."""
     return float(np.clip((iou - low) / (high - low), 0.0, 1.0))

@@ -1,10 +1,11 @@
 """The re-check of a doubtful track: when the detector searches afresh, and whether one of its poses clearly wins.
 
 A lock on a wrong pose that the outline fits nearly as well (an amphora turned end over end in
-haze) is otherwise kept for good. Once the tracked frames' confidence has stayed mostly low, the
-detector searches the whole frame, and one of its hypotheses (its best or a rival it kept, such as
-the tracked pose's twin end over end) replaces the tracked pose only when it scores at least a floor
-and a margin more; either way the verdict says how decisive it was, which the confidence carries.
+haze) is otherwise kept for good. Once the tracked frames' quality (`quality.track_quality`, the
+confidence before its calibration) has stayed mostly low, the detector searches the whole frame, and
+one of its hypotheses (its best or a rival it kept, such as the tracked pose's twin end over end)
+replaces the tracked pose only when it scores at least a floor and a margin more; either way the
+verdict says how decisive it was, which the confidence carries.
 Both thresholds are strict because a detection's score alone often favours a wrong pose over a good
 track; the trigger is rare for the same reason and for speed (a re-check costs a detection and the
 scoring; docs/decisions.md: "Re-check of a doubtful track").
@@ -21,6 +22,7 @@ from numpy.typing import NDArray
 from maris_vision.estimate import PoseEstimate
 from maris_vision.perception.detector import Detection, Detector
 from maris_vision.perception.hypotheses import decisiveness
+from maris_vision.perception.quality import track_quality
 from maris_vision.perception.view import FrameView
 
 log = logging.getLogger(__name__)
@@ -30,7 +32,7 @@ log = logging.getLogger(__name__)
 class RecheckParams:
     """When a track counts as doubtful, how long it may stay so, and what a detection must score to replace it."""
 
-    # Doubtful frames (state `tracking`, rejected ones included, confidence below `below`) count up, others
+    # Doubtful frames (state `tracking`, rejected ones included, track quality below `below`) count up, others
     # count down: a re-check once the count reaches `after`. A wrong lock's confidence blips up now and then
     # (a frame whose outline happens to fit), which must not restart the count.
     after: int = 4
@@ -56,7 +58,8 @@ class Recheck:
 
     def due(self, estimate: PoseEstimate) -> bool:
         """Count this frame's estimate; True (and the count restarts) once the doubtful frames, less the others, are enough."""
-        doubtful = estimate.state == "tracking" and estimate.confidence < self.params.below
+        quality = track_quality(estimate.cues) if estimate.cues else 0.0  # a rejected frame has none
+        doubtful = estimate.state == "tracking" and quality < self.params.below
         self._doubtful = self._doubtful + 1 if doubtful else max(0, self._doubtful - 1)
         if self._doubtful < self._wait:
             return False

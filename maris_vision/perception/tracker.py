@@ -49,7 +49,7 @@ from maris_vision.perception.modalities.region import region_modalities
 from maris_vision.perception.optimizer import Optimizer, OptimizerParams, Refinement
 from maris_vision.perception.orientation_memory import OrientationMemory, OrientationMemoryParams
 from maris_vision.perception.preprocess import Preprocessor
-from maris_vision.perception.quality import confidence_from_iou, covariance_cam, silhouette_iou, stability
+from maris_vision.perception.quality import covariance_cam, silhouette_iou, stability, track_quality
 from maris_vision.perception.recheck import Recheck, RecheckParams
 from maris_vision.perception.rectify import Rectifier
 from maris_vision.perception.roi import RoiGeometry
@@ -296,11 +296,9 @@ class Tracker:
                 self.evidence.update(side, view.rectified[side], refined.contours[side].silhouette, None if view.masks is None else view.masks[side])
             self._remember_orientation(refined, detected=fallback is None)
             # A pose that barely beat a distinct rival is unsure however well it fits (`hypotheses.py`).
-            settled = self._settled / self.config.settle_frames
-            confidence = confidence_from_iou(iou) * steady * settled * self._decisiveness
-            cues = {"iou": iou, "stability": steady, "settled": settled, "decisiveness": self._decisiveness,
-                    "depth_m": float(refined.T_rect_obj[2, 3])}  # fmt: skip
-            return self._estimate("tracking", confidence, timings, cues=cues)
+            cues = {"iou": iou, "stability": steady, "settled": self._settled / self.config.settle_frames,
+                    "decisiveness": self._decisiveness, "depth_m": float(refined.T_rect_obj[2, 3])}  # fmt: skip
+            return self._estimate("tracking", track_quality(cues), timings, cues=cues)
         self._rejections += 1
         if fallback is not None:
             self._T_rect_obj = fallback  # carried by the camera's motion until the evidence agrees again

@@ -10,6 +10,7 @@ from maris_vision.datasets.bop import BopStereoDataset
 from maris_vision.datasets.metrics import Symmetry, pose_error
 from maris_vision.estimate import TRACKER_STATES
 from maris_vision.geometry import make_T, rotation_about_axis
+from maris_vision.perception.quality import track_quality
 from maris_vision.perception.recheck import RecheckParams
 from maris_vision.perception.tracker import Tracker, TrackerConfig
 from maris_vision.perception.view import FrameView
@@ -41,6 +42,8 @@ def test_locks_from_nothing_and_tracks_within_centimetres(tracker, smoke_dataset
             error = np.linalg.norm(estimate.T_cam_left_obj[:3, 3] - sample.gt["left"][0].T_cam_obj[:3, 3])
             assert error < (0.15 if n == 0 else 0.015), f"scene {scene} frame {sample.im_id}: {1000 * error:.1f} mm"
             assert 0.0 <= estimate.confidence <= 1.0
+            assert estimate.confidence == pytest.approx(track_quality(estimate.cues))  # what it was computed from, recorded
+            assert 0.5 < estimate.cues["depth_m"] < 3.0
             assert estimate.covariance.shape == (6, 6) and np.all(np.linalg.eigvalsh(estimate.covariance) > 0)
         assert "detect" in results[0][1].timings_ms and "detect" not in results[-1][1].timings_ms
         confidences = [estimate.confidence for _, estimate in results]
