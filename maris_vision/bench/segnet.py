@@ -6,6 +6,7 @@ tracker takes them and on whole images, and compares probability >= 0.5 with the
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 from maris_vision.bench.report import WATERS, command, machine_line
@@ -29,11 +30,20 @@ def segnet_text(result: dict, weights: Path) -> str:
         machine_line(),
         "",
         f"Weights `{weights.relative_to(weights.parents[2])}` ({weights.stat().st_size / 1024:.0f} KiB), trained by "
-        "`maris train --dataset DIR --out PATH` on datasets/train.yaml (objects pipe_grey, can, box, valve_wheel, t_junction; "
-        "never the test objects); curve and log beside the weights. IoU of probability >= 0.5 against the visible mask, "
+        f"`maris train --dataset DIR --out PATH` on {_trained_on(weights)} (never the test objects); curve and log beside "
+        "the weights. IoU of probability >= 0.5 against the visible mask, "
         "every 3rd test frame, both cameras; ROI crops as the tracker takes them (targets >= 0.9 clear and coastal, >= 0.8 turbid).",
         "",
         "| water | ROI IoU | whole-image IoU | images |",
         "| --- | ---: | ---: | ---: |",
         *rows,
     ])  # fmt: skip
+
+
+def _trained_on(weights: Path) -> str:
+    """The training set the weights' log names, with its worlds and objects."""
+    spec = json.loads(weights.with_name(f"{weights.stem}_training.json").read_text())["spec"]
+    worlds = spec["world"] if isinstance(spec["world"], list) else [spec["world"]]
+    families = (spec.get("procedural") or {}).get("families", [])
+    return (f"datasets/{spec['name']}.yaml ({', '.join(worlds)}; objects {', '.join(o for o in spec['objects'] if ':' not in o)}"
+            + (f" and procedural {', '.join(families)}" if families else "") + ")")  # fmt: skip

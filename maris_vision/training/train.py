@@ -35,7 +35,7 @@ log = logging.getLogger(__name__)
 class TrainConfig:
     """Training settings (recorded in the log next to the weights)."""
 
-    epochs: int = 24
+    epochs: int = 48
     steps_per_epoch: int = 150
     batch: int = 24
     full_batch: int = 4  # whole images per full-image batch

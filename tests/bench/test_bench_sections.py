@@ -5,6 +5,7 @@ what the measurement would have returned.
 """
 
 import importlib
+import json
 import pkgutil
 from pathlib import Path
 
@@ -81,9 +82,12 @@ def test_segnet_text_lists_the_water_classes_it_has(tmp_path):
     weights = tmp_path / "perception" / "weights" / "segnet.pt"
     weights.parent.mkdir(parents=True)
     weights.write_bytes(b"0" * 2048)
+    spec = {"name": "train_sea", "world": ["pool", "seabed"], "objects": ["can", "procedural:lathe:7"], "procedural": {"families": ["lathe"]}}
+    weights.with_name("segnet_training.json").write_text(json.dumps({"spec": spec}))
     result = {"roi_iou": {"clear": 0.95, "all": 0.9}, "full_iou": {"clear": 0.9, "all": 0.85}, "count": {"clear": 10, "all": 20}}
     text = segnet_text(result, weights)
     assert "Weights `perception/weights/segnet.pt` (2 KiB)" in text
+    assert "on datasets/train_sea.yaml (pool, seabed; objects can and procedural lathe)" in text  # from the weights' log
     assert text.endswith("| clear | 0.950 | 0.900 | 10 |\n| all | 0.900 | 0.850 | 20 |")
 
 

@@ -133,7 +133,7 @@ def test_a_doubtful_track_is_rechecked_and_a_clearly_better_detection_replaces_i
     model = smoke_dataset.model(samples[0].gt["left"][0].obj_id)
     rig = smoke_dataset.rig()
     never = Tracker(rig, model, config=TrackerConfig(recheck=RecheckParams(after=10**6)))
-    at_once = Tracker(rig, model, config=TrackerConfig(recheck=RecheckParams(after=1)))
+    at_once = Tracker(rig, model, config=TrackerConfig(recheck=RecheckParams(after=1, backoff=1.0)))  # every doubtful frame
     kept, rechecked = _wrong_lock(never, samples), _wrong_lock(at_once, samples)
     truth = samples[2].gt["left"][0].T_cam_obj
     assert "recheck" not in kept.timings_ms and _rotation_error_deg(kept.T_cam_left_obj, truth, model) > 45
