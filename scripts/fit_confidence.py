@@ -14,16 +14,17 @@ confidence 0. Fit on val runs only (docs/decisions.md: "Confidence: calibrated i
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
 from scipy.optimize import minimize
+from scipy.special import expit
 
 from maris_vision.datasets.calibration import reliability
-from maris_vision.datasets.metrics import WRONG_ERROR_M
-from maris_vision.datasets.records import CONFIDENT, FrameRecord
+from maris_vision.datasets.records import FrameRecord
 from maris_vision.perception.quality import track_quality
 
 CUES = ("iou", "stability", "settled", "decisiveness", "depth_m")  # the tracker's names (`Tracker._judge`)
@@ -52,7 +53,7 @@ def fit(records: list[FrameRecord]) -> np.ndarray:
 
     def loss(w: np.ndarray) -> tuple[float, np.ndarray]:
         z = A @ w
-        p = 1.0 / (1.0 + np.exp(-z))
+        p = expit(z)
         nll = np.sum(np.logaddexp(0.0, z) - y * z) / len(y) + RIDGE * np.sum(w[1:] ** 2)
         grad = A.T @ (p - y) / len(y) + 2 * RIDGE * np.r_[0.0, w[1:]]
         return nll, grad
@@ -62,7 +63,7 @@ def fit(records: list[FrameRecord]) -> np.ndarray:
 
 def calibrated(w: np.ndarray, record: FrameRecord) -> float:
     """The fitted model's confidence of a frame (0 without cues)."""
-    return float(1.0 / (1.0 + np.exp(-(w[0] + w[1:] @ features(record.cues))))) if record.cues else 0.0
+    return float(expit(w[0] + w[1:] @ features(record.cues))) if record.cues else 0.0
 
 
 def show(title: str, records: list[FrameRecord], w: np.ndarray | None) -> None:
@@ -74,7 +75,7 @@ def show(title: str, records: list[FrameRecord], w: np.ndarray | None) -> None:
     for water, rows in sorted(by_water.items()):
         conf = [r.confidence if w is None else calibrated(w, r) for r in rows]
         diagram = reliability(conf, [r.right for r in rows])
-        wrong = np.mean([c >= CONFIDENT and not (r.errors is not None and r.errors.translation_m <= WRONG_ERROR_M) for c, r in zip(conf, rows)])
+        wrong = np.mean([dataclasses.replace(r, confidence=c).confident_wrong for c, r in zip(conf, rows)])
         bins = " ".join(f"{b.accuracy:.2f}({b.frames})" if b.frames else "-" for b in diagram.bins)
         print(f"  {water:8s} frames {len(rows):5d}  ECE {diagram.ece:.3f}  confident-wrong {100 * wrong:.2f} %  {bins}")
 

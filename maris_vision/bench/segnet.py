@@ -42,7 +42,10 @@ def segnet_text(result: dict, weights: Path) -> str:
 
 def _trained_on(weights: Path) -> str:
     """The training set the weights' log names, with its worlds and objects."""
-    spec = json.loads(weights.with_name(f"{weights.stem}_training.json").read_text())["spec"]
+    log = json.loads(weights.with_name(f"{weights.stem}_training.json").read_text())
+    spec = log["spec"]
+    if not spec.get("found"):
+        return f"{log['dataset']} (its spec was not found)"
     worlds = spec["world"] if isinstance(spec["world"], list) else [spec["world"]]
     families = (spec.get("procedural") or {}).get("families", [])
     return (f"datasets/{spec['name']}.yaml ({', '.join(worlds)}; objects {', '.join(o for o in spec['objects'] if ':' not in o)}"

@@ -33,7 +33,7 @@ class Contour:
     uv: NDArray[np.float64]  # (N,2) their projections at the pose they were computed for
     normals_uv: NDArray[np.float64]  # (N,2) unit outward normals of the silhouette, image plane
     silhouette: NDArray[np.uint8]  # (H,W) filled silhouette at that pose, 1 inside
-    # How far (px, up to RUN_CAP_PX) the silhouette stays inside from each point along its inward
+    # How far (px; infinite beyond RUN_CAP_PX) the silhouette stays inside from each point along its inward
     # normal, and outside along its outward one: a wheel's rim or a spoke is a few pixels thick, and a
     # correspondence line longer than that crosses both of its edges (`RegionModality`).
     inside_run_px: NDArray[np.float64]
@@ -229,17 +229,19 @@ def fill_outline(starts: NDArray[np.float64], ends: NDArray[np.float64], size: t
 
 def run_lengths(silhouette: NDArray[np.uint8], uv: NDArray[np.float64], normals: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """For outline points `uv` with outward `normals`: how many pixels the silhouette stays 1 along the
-    inward normal and 0 along the outward one, up to RUN_CAP_PX (off the image a run goes on, since the
-    outline there is cut, not ended). Pixel by pixel near the point, where a thin part's width matters, then
-    coarser: a run matters only to within a line's sample spacing, and long runs only to the coarse lines."""
+    inward normal and 0 along the outward one (off the image a run goes on, since the outline there is
+    cut, not ended); infinite where it does not end within RUN_CAP_PX. Sampled pixel by pixel near the
+    point, where a thin part's width matters, then coarser (a run matters only to within a line's sample
+    spacing, and long runs only to the coarse lines); a run ends midway between its last sample and the next."""
     runs = []
     for sign, value in ((-1.0, 1), (1.0, 0)):
         samples = uv[:, None, :] + sign * RUN_SAMPLES_PX[None, :, None] * normals[:, None, :]
         state = _inside(silhouette, samples.reshape(-1, 2)).reshape(len(uv), len(RUN_SAMPLES_PX))
         ended = (state >= 0) & (state != value)
         ended[:, 0] = False  # a pixel off the point may still be one its own edge crosses (drawn into the silhouette)
-        first = np.argmax(ended, axis=1)
-        runs.append(np.where(ended.any(axis=1), RUN_SAMPLES_PX[np.maximum(first - 1, 0)], RUN_CAP_PX))
+        first = np.argmax(ended, axis=1)  # at least 1 where the run ends: the first column never does
+        midway = 0.5 * (RUN_SAMPLES_PX[first - 1] + RUN_SAMPLES_PX[first])
+        runs.append(np.where(ended.any(axis=1), midway, np.inf))
     return runs[0], runs[1]
 
 

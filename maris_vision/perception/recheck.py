@@ -33,7 +33,7 @@ class RecheckParams:
     """When a track counts as doubtful, how long it may stay so, and what a detection must score to replace it."""
 
     # Doubtful frames (state `tracking`, rejected ones included, track quality below `below`) count up, others
-    # count down: a re-check once the count reaches `after`. A wrong lock's confidence blips up now and then
+    # count down: a re-check once the count reaches `after`. A wrong lock's quality blips up now and then
     # (a frame whose outline happens to fit), which must not restart the count.
     after: int = 4
     below: float = 0.3

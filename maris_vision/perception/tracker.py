@@ -329,6 +329,7 @@ class Tracker:
         T = None if self._T_rect_obj is None else invert_T(self._T_rect_cam) @ self._T_rect_obj
         if self.grip is not None and self.grip.doubted:  # the object may be in the hand, which this resting estimate ignores
             confidence, reason = 0.0, reason or "the gripper has closed away from the tracked pose: the object may be in the hand"
+            cues = None  # not what this confidence comes from (and a doubtful frame for the re-check, as before)
         timings["total"] = sum(timings.values())
         return PoseEstimate(T, state, confidence, self._covariance.copy(), timings, reason, refused, cues or {})
 

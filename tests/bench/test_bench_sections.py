@@ -82,7 +82,7 @@ def test_segnet_text_lists_the_water_classes_it_has(tmp_path):
     weights = tmp_path / "perception" / "weights" / "segnet.pt"
     weights.parent.mkdir(parents=True)
     weights.write_bytes(b"0" * 2048)
-    spec = {"name": "train_sea", "world": ["pool", "seabed"], "objects": ["can", "procedural:lathe:7"], "procedural": {"families": ["lathe"]}}
+    spec = {"found": True, "name": "train_sea", "world": ["pool", "seabed"], "objects": ["can", "procedural:lathe:7"], "procedural": {"families": ["lathe"]}}
     weights.with_name("segnet_training.json").write_text(json.dumps({"spec": spec}))
     result = {"roi_iou": {"clear": 0.95, "all": 0.9}, "full_iou": {"clear": 0.9, "all": 0.85}, "count": {"clear": 10, "all": 20}}
     text = segnet_text(result, weights)

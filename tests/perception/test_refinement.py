@@ -11,7 +11,7 @@ from maris_vision.errors import MarisError
 from maris_vision.geometry import make_T, rotation_about_axis, se3_exp, skew
 from maris_vision.objects.model import load_object
 from maris_vision.paths import DEFAULT_RIG
-from maris_vision.perception.body import RUN_CAP_PX, Body, projection
+from maris_vision.perception.body import Body, projection
 from maris_vision.perception.evidence import EvidenceImage
 from maris_vision.perception.modalities.base import Iteration, Measurements, Modality, NormalEquations, twist_rows
 from maris_vision.perception.modalities.depth import DepthModality
@@ -196,7 +196,7 @@ def test_a_coarse_line_across_a_thin_bar_fits_the_bar_not_a_step():
     prob[:, 300:306] = 0.95  # the bar: object from column 300 to 305, its outer edge at u = 305.5
     evidence = EvidenceImage.of(prob, (0, 0, w, h), None)
     uv, normal = np.array([[305.5, 240.0]]), np.array([[1.0, 0.0]])
-    runs = (np.array([6.0]), np.array([200.0]))
+    runs = (np.array([6.0]), np.array([np.inf]))  # the bar, and nothing beyond the edge
     as_step = LEFT.fit_lines(uv, normal, evidence, 4.0)
     as_bar = LEFT.fit_lines(uv, normal, evidence, 4.0, runs)
     assert abs(as_bar.displacement[0]) < 1.0
@@ -209,7 +209,7 @@ def test_the_contour_measures_how_thick_the_silhouette_is_behind_each_point():
     assert np.all(contour.inside_run_px >= 1) and np.all(contour.outside_run_px >= 1)
     assert np.median(contour.inside_run_px) < 20  # rim and spokes: thin
     pipe = Body(load_object("pipe_orange")).contour(_pose(), RIG.P1, RIG.size)
-    assert np.median(pipe.inside_run_px) > 25 and np.median(pipe.outside_run_px) == RUN_CAP_PX
+    assert np.median(pipe.inside_run_px) > 25 and np.isinf(np.median(pipe.outside_run_px))  # nothing within reach outside
 
 
 def test_a_wheel_stays_where_its_evidence_is_and_returns_there_from_off_it():
@@ -254,6 +254,8 @@ def test_the_pipe_does_not_spin_about_its_axis(pipe):
     refined = optimizer.refine(T_true, Measurements(_evidence(pipe, T_true)))
     rotation = Rotation.from_matrix(T_true[:3, :3].T @ refined.T_rect_obj[:3, :3]).as_rotvec()  # object frame
     assert abs(np.degrees(rotation @ pipe.symmetry_axes[0])) < 0.05
+    # The tilt the synthetic evidence leaves (0.4 deg; 0.56 with the profile fits at the rim's corners) is not the spin.
+    assert np.degrees(np.linalg.norm(rotation)) < 1.0
 
 
 def test_covariance_reports_the_unobservable_spin_as_unconstrained(pipe):

@@ -85,7 +85,7 @@ class RegionModality(Modality):
 
     def fit_lines(self, uv: NDArray[np.float64], normals: NDArray[np.float64], evidence: EvidenceImage, step_px: float,
                   runs_px: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None) -> LineFit:  # fmt: skip
-        """Fit the step on the lines through `uv` along `normals`, samples `step_px` apart.
+        """Fit the step (or a thin part's profile) on the lines through `uv` along `normals`, samples `step_px` apart.
 
         `runs_px`: per line, how far the silhouette stays inside along the inward normal and outside
         along the outward one (`Contour.inside_run_px`, `outside_run_px`); a line with a short run is
@@ -139,26 +139,26 @@ class RegionModality(Modality):
         """h[sample, offset]: the smoothed step's object probability share at each sample for each edge offset."""
         h = self._step_models.get(step_px)
         if h is None:
-            slope = max(self.params.slope_px / step_px, 0.5)  # in samples: a coarse line cannot place the edge finer than a sample
-            h = (0.5 - 0.5 * np.tanh((self._steps[:, None] - self._steps[self._offsets][None, :]) / (2.0 * slope))).astype(np.float32)
+            h = _before_step(self._steps[:, None] - self._steps[self._offsets][None, :], self._slope(step_px)).astype(np.float32)
             self._step_models[step_px] = h
         return h
 
+    def _slope(self, step_px: float) -> float:
+        """The smoothed step's slope in samples: a coarse line cannot place the edge finer than a sample."""
+        return max(self.params.slope_px / step_px, 0.5)
+
     def _reach(self, step_px: float) -> float:
-        """The run (in samples) beyond which a part's far edge no longer changes any sample's share: the
-        farthest sample from the farthest offset, and the smoothed step's tail."""
-        return float(self._steps[-1]) + 2.0 * max(self.params.slope_px / step_px, 0.5)
+        """The run (in samples) from which a line keeps the step: the line's half length from its contour
+        point, and the smoothed step's tail (a far edge beyond it matters only at large offsets)."""
+        return float(self._steps[-1]) + 2.0 * self._slope(step_px)
 
     def _profile_model(self, step_px: float, inside: NDArray[np.float64], outside: NDArray[np.float64]) -> NDArray[np.float32]:
         """h[line, sample, offset] for lines whose silhouette is `inside` samples thick behind the edge and
         `outside` samples wide in front of it: object from the far edge to the edge, background to the next part."""
-        slope = max(self.params.slope_px / step_px, 0.5)
+        slope = self._slope(step_px)
         y = (self._steps[:, None] - self._steps[self._offsets][None, :])[None]  # sample's position past the edge
-
-        def within(x: NDArray[np.float64]) -> NDArray[np.float64]:
-            return 0.5 - 0.5 * np.tanh(x / (2.0 * slope))  # 1 before the step at x = 0, 0 after it
-
-        h = within(y) - within(y + inside[:, None, None]) + 1.0 - within(y - outside[:, None, None])
+        a, b = inside[:, None, None], outside[:, None, None]  # infinite: no far edge
+        h = _before_step(y, slope) - _before_step(y + a, slope) + 1.0 - _before_step(y - b, slope)
         return np.clip(h, 0.0, 1.0).astype(np.float32)
 
     def equations(self, T_rect_obj: NDArray[np.float64], measurements: Measurements, iteration: Iteration) -> NormalEquations:
@@ -196,3 +196,8 @@ def _product_over_samples(like: NDArray[np.float32]) -> NDArray[np.float32]:
     for sample in range(1, like.shape[1]):
         product *= like[:, sample]
     return product
+
+
+def _before_step(x: NDArray[np.float64], slope: float) -> NDArray[np.float64]:
+    """The smoothed step (slope in samples): 1 well before x = 0, 0 well after it, 0.5 at it; exact at +-inf."""
+    return 0.5 - 0.5 * np.tanh(x / (2.0 * slope))
