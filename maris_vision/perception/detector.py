@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from maris_vision.geometry import make_T, rotation_about_axis
-from maris_vision.perception.body import Body, Contour
+from maris_vision.perception.body import Body
 from maris_vision.perception.evidence import CoreEvidence, Evidence, EvidenceImage, raise_level
 from maris_vision.perception.hypotheses import Hypothesis, PoseDistance, decisiveness, ranked
 from maris_vision.perception.modalities.base import Measurements
@@ -160,7 +160,7 @@ class Detector:
         if not coarse:
             return []
         disparity = None if self.depth is None else view.disparity_of_poses([r.T_rect_obj for r in coarse], evidence)
-        scored = [Hypothesis(r, self._score(r.T_rect_obj, r.contours, evidence, disparity)) for r in coarse]
+        scored = [Hypothesis(r, self._score(r.T_rect_obj, {side: c.silhouette for side, c in r.contours.items()}, evidence, disparity)) for r in coarse]
         measurements = Measurements(evidence, disparity)
         refined = []
         for h in ranked(scored, self.params.keep, self.distinct):
@@ -170,13 +170,13 @@ class Detector:
 
     def score(self, T_rect_obj: NDArray[np.float64], evidence: dict[str, EvidenceImage], disparity: DisparityImage | None) -> float:
         """A pose's detection score in this evidence and stereo: the measure hypotheses compete by, its outline drawn at the pose."""
-        contours = {side: self.body.contour(T_rect_obj, P, self.optimizer.size) for side, P in self.optimizer.projections.items()}
-        return self._score(T_rect_obj, contours, evidence, disparity)
+        silhouettes = {side: self.body.silhouette(T_rect_obj, P, self.optimizer.size) for side, P in self.optimizer.projections.items()}
+        return self._score(T_rect_obj, silhouettes, evidence, disparity)
 
-    def _score(self, T_rect_obj: NDArray[np.float64], contours: dict[str, Contour], evidence: dict[str, EvidenceImage],
+    def _score(self, T_rect_obj: NDArray[np.float64], silhouettes: dict[str, NDArray[np.uint8]], evidence: dict[str, EvidenceImage],
                disparity: DisparityImage | None) -> float:  # fmt: skip
         """The silhouettes' IoU (the worse camera's), scaled down where the stereo clearly contradicts the pose."""
-        iou = min(silhouette_iou(contours[side].silhouette, evidence[side]) for side in evidence)
+        iou = min(silhouette_iou(silhouettes[side], evidence[side]) for side in evidence)
         if disparity is None or self.depth is None:
             return iou
         agreement = self.depth.agreement(T_rect_obj, disparity, self.params.agreement_sigma_px)
