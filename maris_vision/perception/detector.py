@@ -5,18 +5,19 @@ The network's object probability over each whole rectified image gives the objec
 disparity, hence the depth; the left blob's centroid ray at that depth places the object's centre.
 The left blob's principal direction fixes the image direction of the model's longest axis, which
 leaves its sign, its tilt towards the camera and the roll about it: each combination is one
-hypothesis, refined briefly from coarse to fine, and the one whose silhouette best matches the
-evidence in both images wins (its IoU is the detection score). Given the stereo of the hypotheses'
-region, a hypothesis the stereo clearly contradicts scores less (its IoU times its agreement with
-the stereo, relative to a level of agreement that counts in full): in haze a wrongly tilted body can
-match both outlines about as well, but not the depth. The grid of signs and tilts holds each
-hypothesis's near-ambiguous twins (its axis end over end: the other sign; tilted the other way in
-depth: the mirrored tilt), and the few best distinct hypotheses after the coarse refinement are
-refined in full, stereo included, before the scores decide; the detection keeps the losers as its
-rivals, so the tracker knows how decisive it was (`hypotheses.py`). When that score is too low, the same
-is tried on the evidence's confident core (a higher probability level), which separates the object
-from a weaker bleed of probability around it; the detection names the level it was found at so
-that the tracker judges it in the same evidence.
+start, drawn and scored by its silhouettes; the best starts are refined briefly from coarse to fine,
+and the one whose silhouette best matches the evidence in both images wins (its IoU is the detection
+score). Given the stereo of the hypotheses' region, a hypothesis the stereo clearly contradicts
+scores less (its IoU times its agreement with the stereo, relative to a level of agreement that
+counts in full): in haze a wrongly tilted body can match both outlines about as well, but not the
+depth. The grid of signs and tilts holds each hypothesis's near-ambiguous twins (its axis end over
+end: the other sign; tilted the other way in depth: the mirrored tilt), and the few best distinct
+hypotheses after the coarse refinement are refined in full, stereo included, before the scores
+decide; the detection keeps the losers as its rivals, so the tracker knows how decisive it was
+(`hypotheses.py`). When that score is too low, the same is tried on the evidence's confident core
+(a higher probability level), which separates the object from a weaker bleed of probability around
+it; the detection names the level it was found at so that the tracker judges it in the same
+evidence.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ from maris_vision.perception.evidence import CoreEvidence, Evidence, EvidenceIma
 from maris_vision.perception.hypotheses import Hypothesis, PoseDistance, decisiveness, ranked
 from maris_vision.perception.modalities.base import Measurements
 from maris_vision.perception.modalities.depth import DepthModality
-from maris_vision.perception.optimizer import Optimizer, Refinement
+from maris_vision.perception.optimizer import Optimizer, Refinement, Schedule
 from maris_vision.perception.quality import silhouette_iou
 from maris_vision.perception.roi_stereo import DisparityImage
 from maris_vision.perception.view import FrameView
@@ -45,9 +46,14 @@ class DetectorParams:
     """Blob and hypothesis settings."""
 
     min_area_px: int = 120
-    tilts_deg: tuple[float, ...] = (-40.0, -20.0, 0.0, 20.0, 40.0)
-    rolls: int = 4  # rolls about the long axis tried for a body that is not symmetric about it
-    coarse_steps_px: tuple[float, ...] = (8.0, 4.0, 2.0, 2.0)
+    tilts_deg: tuple[float, ...] = (-60.0, -40.0, -20.0, 0.0, 20.0, 40.0, 60.0)
+    rolls: int = 8  # rolls about the long axis tried for a body that is not symmetric about it
+    # The starts (signs x tilts x rolls) are scored as drawn, and only the `coarse_keep` best are refined
+    # briefly, on the outline alone, with fewer contour points than a full refinement: a denser grid, drawn,
+    # finds more poses than a sparse one refined throughout, and costs less (docs/decisions.md: "Detection grid").
+    coarse_keep: int = 20
+    drawn_scale: int = 2  # the starts' silhouettes are drawn this many times coarser than the image
+    coarse: Schedule = Schedule(steps_px=(8.0, 4.0, 2.0, 2.0), contour_points=100)
     depth_range_m: tuple[float, float] = (0.25, 5.0)
     # Object-probability levels tried in turn. At 0.5 a bleed of weaker probability over the lit
     # seabed can merge with the object's blob (turbid water, moving light); at 0.85 or 0.95 only the core is left.
@@ -155,8 +161,12 @@ class Detector:
         rotations = self._orientations(ray / np.linalg.norm(ray), blobs["left"].direction)
         starts = [make_T(R, centre - R @ self.body.centre) for R in rotations]
         # A tilt that puts part of the body at or behind the camera is no hypothesis.
+        starts = [T for T in starts if not self.optimizer.too_near_camera(T)]
+        if len(starts) > self.params.coarse_keep:
+            drawn = self._drawn_scores(starts, evidence)
+            starts = [starts[i] for i in np.argsort(-drawn, kind="stable")[: self.params.coarse_keep]]
         outline_only = Measurements(evidence)
-        coarse = [self.optimizer.refine(T, outline_only, self.params.coarse_steps_px) for T in starts if not self.optimizer.too_near_camera(T)]
+        coarse = [self.optimizer.refine(T, outline_only, self.params.coarse) for T in starts]
         if not coarse:
             return []
         disparity = None if self.depth is None else view.disparity_of_poses([r.T_rect_obj for r in coarse], evidence)
@@ -172,6 +182,23 @@ class Detector:
         """A pose's detection score in this evidence and stereo: the measure hypotheses compete by, its outline drawn at the pose."""
         silhouettes = {side: self.body.silhouette(T_rect_obj, P, self.optimizer.size) for side, P in self.optimizer.projections.items()}
         return self._score(T_rect_obj, silhouettes, evidence, disparity)
+
+    def _drawn_scores(self, starts: list[NDArray[np.float64]], evidence: dict[str, EvidenceImage]) -> NDArray[np.float64]:
+        """Each start's silhouette IoU (the worse camera's) in whole-image evidence, drawn `drawn_scale` times coarser:
+        enough to rank starts that differ by whole grid steps, at a fraction of the pixels."""
+        k = self.params.drawn_scale
+        w, h = self.optimizer.size
+        size = (w // k, h // k)
+        # u_coarse = (u + 0.5) / k - 0.5: pixel centres map onto pixel centres.
+        to_coarse = np.array([[1 / k, 0, (1 / k - 1) / 2], [0, 1 / k, (1 / k - 1) / 2], [0, 0, 1]])
+        projections = {side: to_coarse @ P for side, P in self.optimizer.projections.items()}
+        coarse = {}
+        for side, ev in evidence.items():
+            probability = cv2.resize(ev.probability, size, interpolation=cv2.INTER_AREA)
+            hidden = cv2.resize(ev.masked, size, interpolation=cv2.INTER_AREA) > 0.5
+            coarse[side] = EvidenceImage.of(probability, (0, 0, *size), hidden)
+        scores = [min(silhouette_iou(self.body.silhouette(T, projections[side], size), coarse[side]) for side in coarse) for T in starts]
+        return np.array(scores)
 
     def _score(self, T_rect_obj: NDArray[np.float64], silhouettes: dict[str, NDArray[np.uint8]], evidence: dict[str, EvidenceImage],
                disparity: DisparityImage | None) -> float:  # fmt: skip

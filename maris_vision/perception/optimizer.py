@@ -21,12 +21,19 @@ from maris_vision.perception.modalities.base import Iteration, Measurements, Mod
 
 
 @dataclass(frozen=True)
+class Schedule:
+    """A refinement's iterations: the line sample spacing of each, the ones that redraw the contour, and its points."""
+
+    steps_px: tuple[float, ...] = (4.0, 2.0, 1.0, 1.0, 1.0)  # one per iteration
+    contour_at: tuple[int, ...] = (0, 2)  # iterations that recompute the contour (a few ms each); the first always does
+    contour_points: int = 200  # per camera
+
+
+@dataclass(frozen=True)
 class OptimizerParams:
     """Iteration schedule and damping (H is in px^-2 per rad^2 or per m^2)."""
 
-    steps_px: tuple[float, ...] = (4.0, 2.0, 1.0, 1.0, 1.0)  # line sample spacing, one per iteration
-    contour_at: tuple[int, ...] = (0, 2)  # iterations that recompute the contour (a few ms each); the first always does
-    contour_points: int = 200  # per camera
+    schedule: Schedule = Schedule()
     # A prior on the pose of the start of the refinement (the prediction), as information per rad^2
     # and per m^2 (1e3 and 1e3: about 2 deg and 3 cm). The data constrain lateral position and the
     # outline's direction far more; the prior matters where they are weak (depth, tilt towards the
@@ -70,9 +77,9 @@ class Optimizer:
             damping[:3, :3] += params.symmetry_damping * np.outer(axis, axis)
         self.damping = damping
 
-    def refine(self, T_rect_obj: NDArray[np.float64], measurements: Measurements, steps_px: tuple[float, ...] | None = None,
+    def refine(self, T_rect_obj: NDArray[np.float64], measurements: Measurements, schedule: Schedule | None = None,
                prior: NDArray[np.float64] | None = None) -> Refinement:  # fmt: skip
-        """Run the iteration schedule (or `steps_px`) from T_rect_obj on one frame's measurements.
+        """Run the iteration schedule (or `schedule`) from T_rect_obj on one frame's measurements.
 
         `prior`: information (6x6, object-frame twist) about the start pose, added to the damping."""
         p = self.params
@@ -81,13 +88,13 @@ class Optimizer:
         contours: dict[str, Contour] = {}
         total = NormalEquations.zero()
         moved = np.zeros(6)  # the twist from the start, to first order: what the prior pulls back
-        schedule = steps_px or p.steps_px
-        finest = min(schedule)
+        schedule = schedule or p.schedule
+        finest = min(schedule.steps_px)
         taken = 0
         last_step = np.zeros(6)  # the step taken from where the last equations were formed
-        for i, step in enumerate(schedule):
-            if i in p.contour_at or not contours:
-                contours = {side: self.body.contour(T, P, self.size, max_points=p.contour_points) for side, P in self.projections.items()}
+        for i, step in enumerate(schedule.steps_px):
+            if i in schedule.contour_at or not contours:
+                contours = {side: self.body.contour(T, P, self.size, max_points=schedule.contour_points) for side, P in self.projections.items()}
             iteration = Iteration(step, contours)
             total = NormalEquations.zero()
             for modality in self.modalities:

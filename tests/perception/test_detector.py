@@ -97,7 +97,21 @@ def test_a_bleed_merged_with_the_blob_is_cut_off_at_a_higher_level(pipe):
 
 def test_with_stereo_the_detection_is_scored_and_refined_by_depth_too(pipe, true_disparity):
     (found,), view = _detections(pipe, bleed=False, levels=(0.5,), disparity=true_disparity(pipe, T_TRUE))
-    assert view.asked == [10]  # one disparity image for all the hypotheses: 2 signs x 5 tilts
+    assert view.asked == [14]  # one disparity image for all the hypotheses: 2 signs x 7 tilts (no rolls: the pipe spins freely)
     # With exact evidence the outline alone ends 9.7 mm off at 1.7 m; stereo must not pull it away
     # (which hypothesis it picks matters in haze, where outlines fit wrong tilts: `maris eval`).
     assert np.linalg.norm(found.refinement.T_rect_obj[:3, 3] - T_TRUE[:3, 3]) < 0.0095
+
+
+def test_starts_are_ranked_by_their_silhouettes_drawn_coarser_as_at_full_resolution(pipe):
+    painted = PaintedEvidence(pipe, bleed=False)
+    full = (0, 0, *RIG.size)
+    evidence = {side: EvidenceImage.of(image, full, None) for side, image in painted.images.items()}
+    optimizer = Optimizer(pipe, PROJECTIONS, RIG.size, region_modalities(PROJECTIONS, RIG.size))
+    detector = Detector(pipe, optimizer, painted)
+    # The truth and turns off it by about one grid step (20 deg), about axes across the pipe's (its spin is no turn).
+    turns = [(np.array([1.0, 0.0, 0.0]), 0.0), (np.array([1.0, 0.0, 0.0]), 0.35), (np.array([0.0, 1.0, 0.0]), 0.35), (np.array([1.0, 1.0, 0.0]), 0.35)]
+    starts = [T_TRUE @ make_T(rotation_about_axis(axis, angle), np.zeros(3)) for axis, angle in turns]
+    drawn = detector._drawn_scores(starts, evidence)
+    at_full = np.array([detector.score(T, evidence, None) for T in starts])
+    assert drawn[0] > 0.85 and list(np.argsort(-drawn)) == list(np.argsort(-at_full)) == [0, 2, 1, 3]

@@ -232,7 +232,7 @@ def test_refinement_stops_early_once_its_steps_are_negligible(pipe):
     early = Optimizer(pipe, PROJECTIONS, RIG.size, UNBIASED).refine(start, Measurements(evidence))
     never = OptimizerParams(converged_rotation_rad=0.0, converged_translation_m=0.0)
     full = Optimizer(pipe, PROJECTIONS, RIG.size, UNBIASED, params=never).refine(start, Measurements(evidence))
-    assert full.iterations == len(never.steps_px)
+    assert full.iterations == len(never.schedule.steps_px)
     assert early.iterations < full.iterations
     assert np.linalg.norm(early.T_rect_obj[:3, 3] - full.T_rect_obj[:3, 3]) < 5e-4
 

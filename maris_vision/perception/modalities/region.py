@@ -112,15 +112,15 @@ class RegionModality(Modality):
         # their product taken directly, without logarithms: every factor lies between p and 1 - p, so
         # (up to rounding) at least `probability_clip`, and the product cannot underflow (checked at
         # construction; docs/decisions.md: "Line fits in float32, without logarithms").
-        like = (2.0 * prob - 1.0)[:, :, None] * h[None]
-        like += (1.0 - prob)[:, :, None]
+        thin = np.zeros(len(prob), bool)
         if runs_px is not None:
             inside, outside = (r[usable] / step_px for r in runs_px)
-            thin = np.flatnonzero(np.minimum(inside, outside) < self._reach(step_px))
-            if len(thin):
-                profile = self._profile_model(step_px, inside[thin], outside[thin])
-                like[thin] = (2.0 * prob[thin] - 1.0)[:, :, None] * profile + (1.0 - prob[thin])[:, :, None]
-        likelihood = _product_over_samples(like).astype(np.float64)
+            thin = np.minimum(inside, outside) < self._reach(step_px)
+        likelihood = np.empty((len(prob), len(self._offsets)))
+        if not thin.all():
+            likelihood[~thin] = _line_likelihood(prob[~thin], h[None])
+        if thin.any():
+            likelihood[thin] = _line_likelihood(prob[thin], self._profile_model(step_px, inside[thin], outside[thin]))
         # An edge offset off the image is one the samples cannot test: where the posterior puts much of
         # its mass there, the line says only that the edge lies somewhere beyond the border (the object's
         # outline is cut there, not ended) and is dropped; otherwise its fit is over the offsets in view.
@@ -186,6 +186,14 @@ class RegionModality(Modality):
 def region_modalities(projections: dict[str, NDArray[np.float64]], size: tuple[int, int], params: RegionParams = RegionParams()) -> list[RegionModality]:
     """One region modality per rectified camera (side -> 3x4 P) of images `size` (w, h)."""
     return [RegionModality(side, P, size, params) for side, P in projections.items()]
+
+
+def _line_likelihood(prob: NDArray[np.float32], model: NDArray[np.float32]) -> NDArray[np.float32]:
+    """(lines, offsets): each line's likelihood of its samples' probabilities `prob` (lines, samples) for every
+    edge offset, given `model`, the object share of each sample per offset ((1 or lines), samples, offsets)."""
+    like = (2.0 * prob - 1.0)[:, :, None] * model
+    like += (1.0 - prob)[:, :, None]
+    return _product_over_samples(like)
 
 
 def _product_over_samples(like: NDArray[np.float32]) -> NDArray[np.float32]:
