@@ -23,7 +23,7 @@ import numpy as np
 
 from maris_vision.bench.timing import one_thread, reference_workload_ms
 from maris_vision.datasets.bop import BopStereoDataset
-from maris_vision.datasets.metrics import Symmetry, pose_error
+from maris_vision.datasets.metrics import RBOT_R_DEG, RBOT_T_M, Symmetry, pose_error
 from maris_vision.datasets.proportion import Proportion
 from maris_vision.perception.detector import DetectorParams
 from maris_vision.perception.optimizer import Schedule
@@ -35,9 +35,14 @@ FRAMES = slice(5, None, 25)
 
 
 def detector_params(overrides: dict) -> DetectorParams:
-    """The default detector settings with `overrides` (JSON-decoded) applied."""
-    fields = {k: (Schedule(**{n: tuple(v) if isinstance(v, list) else v for n, v in s.items()}) if k == "coarse" else tuple(s) if isinstance(s, list) else s)
-              for k, s in overrides.items()}  # fmt: skip
+    """The default detector settings with `overrides` (JSON-decoded: lists become the tuples the fields hold) applied."""
+
+    def frozen(fields: dict) -> dict:
+        return {name: tuple(value) if isinstance(value, list) else value for name, value in fields.items()}
+
+    fields = frozen(overrides)
+    if "coarse" in fields:
+        fields["coarse"] = Schedule(**frozen(fields["coarse"]))
     return dataclasses.replace(DetectorParams(), **fields)
 
 
@@ -71,7 +76,7 @@ def run(matrix: Path, params: DetectorParams, baseline: DetectorParams | None) -
                     ok = False
                     if estimate.state == "tracking" and estimate.T_cam_left_obj is not None:
                         rotation_deg, translation_m = pose_error(estimate.T_cam_left_obj, sample.gt["left"][0].T_cam_obj, symmetry)
-                        ok = rotation_deg <= 5.0 and translation_m <= 0.05
+                        ok = rotation_deg <= RBOT_R_DEG and translation_m <= RBOT_T_M
                     row[name] = {"ok": ok, "accepted": estimate.state == "tracking", "ms": ms}
                 rows.append(row)
         print(f"{cell}: {len(rows)} frames so far", flush=True)

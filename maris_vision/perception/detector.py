@@ -197,8 +197,7 @@ class Detector:
             probability = cv2.resize(ev.probability, size, interpolation=cv2.INTER_AREA)
             hidden = cv2.resize(ev.masked, size, interpolation=cv2.INTER_AREA) > 0.5
             coarse[side] = EvidenceImage.of(probability, (0, 0, *size), hidden)
-        scores = [min(silhouette_iou(self.body.silhouette(T, projections[side], size), coarse[side]) for side in coarse) for T in starts]
-        return np.array(scores)
+        return np.array([self._score(T, {side: self.body.silhouette(T, P, size) for side, P in projections.items()}, coarse, None) for T in starts])
 
     def _score(self, T_rect_obj: NDArray[np.float64], silhouettes: dict[str, NDArray[np.uint8]], evidence: dict[str, EvidenceImage],
                disparity: DisparityImage | None) -> float:  # fmt: skip
