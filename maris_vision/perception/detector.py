@@ -1,8 +1,10 @@
 """Detection from nothing: find the object in both images and a pose the refinement locks onto.
 
 The network's object probability over each whole rectified image gives the object's largest blob
-(arm pixels removed). The blobs' column offset between the two rectified images is their
-disparity, hence the depth; the left blob's centroid ray at that depth places the object's centre.
+in the left image (arm pixels removed). The column shift at which that blob best overlaps the right
+image's object pixels, along the same rows, is its disparity, hence the depth; the left blob's
+centroid ray at that depth places the object's centre. (Not the offset of the two images' largest
+blobs: the right one may be another thing, or the object cut by the image border.)
 The left blob's principal direction fixes the image direction of the model's longest axis, which
 leaves its sign, its tilt towards the camera and the roll about it: each combination is one
 start, drawn and scored by its silhouettes; the best starts are refined briefly from coarse to fine,
@@ -36,7 +38,7 @@ from maris_vision.perception.hypotheses import Hypothesis, PoseDistance, decisiv
 from maris_vision.perception.modalities.base import Measurements
 from maris_vision.perception.modalities.depth import DepthModality
 from maris_vision.perception.optimizer import Optimizer, Refinement, Schedule
-from maris_vision.perception.quality import silhouette_iou
+from maris_vision.perception.quality import weaker_iou
 from maris_vision.perception.roi_stereo import DisparityImage
 from maris_vision.perception.view import FrameView
 
@@ -92,11 +94,14 @@ class Detection:
 
 @dataclass(frozen=True)
 class Blob:
-    """A connected region of likely object pixels: its area, centroid and principal direction."""
+    """A connected region of likely object pixels: its area, centroid, principal direction and its pixels
+    (1 inside) within its bounding box (x0, y0, x1, y1; the ends exclusive)."""
 
     area: int
     centroid: NDArray[np.float64]
     direction: NDArray[np.float64]
+    box: tuple[int, int, int, int]
+    mask: NDArray[np.uint8]
 
 
 class Detector:
@@ -130,35 +135,41 @@ class Detector:
                 side: EvidenceImage.of(raise_level(p, level), full, None if masks is None else masks[side], self.evidence.edge_bias_px)
                 for side, p in probability.items()
             }
-            blobs = {side: largest_blob(ev.probability > 0.5, self.params.min_area_px) for side, ev in evidence.items()}
+            blobs = {side: largest_blob(ev.probability > 0.5, self.params.min_area_px, ev.masked > 0) for side, ev in evidence.items()}
             if blobs["left"] is None or blobs["right"] is None:
                 return  # a higher level only shrinks the blobs
             if first_area and all(blobs[s].area > self.params.same_blob_ratio * first_area[s] for s in blobs):
                 continue  # the core is the whole blob: nothing new to try at this level
             first_area = first_area or {s: b.area for s, b in blobs.items()}
-            hypotheses = self._hypotheses(evidence, blobs, view)
+            hypotheses = self._hypotheses(evidence, blobs["left"], view)
             if not hypotheses:
                 continue
             best, *rivals = hypotheses
             level_evidence = self.evidence if level == 0.5 else CoreEvidence(self.evidence, level)
             yield Detection(best.refinement, level_evidence, best.score, tuple(rivals), self.params.tie_margin)
 
-    def _hypotheses(self, evidence: dict[str, EvidenceImage], blobs: dict[str, Blob], view: FrameView) -> list[Hypothesis]:
-        """Place the body from the blobs' disparity and direction, refine every orientation hypothesis briefly,
+    def _hypotheses(self, evidence: dict[str, EvidenceImage], blob: Blob, view: FrameView) -> list[Hypothesis]:
+        """Place the body from the left blob's disparity and direction, refine every orientation hypothesis briefly,
         then the few best distinct ones in full: those, best first.
 
-        Empty when every hypothesis puts part of the body at or behind the camera (blobs too close together).
+        Empty when the depth range holds no disparity, or every hypothesis puts part of the body at or behind the camera.
         """
         P = self.optimizer.projections["left"]
         f, cx, cy = P[0, 0], P[0, 2], P[1, 2]
-        baseline = -self.optimizer.projections["right"][0, 3] / f
-        disparity = blobs["left"].centroid[0] - blobs["right"].centroid[0]
-        lo, hi = self.params.depth_range_m
-        depth = float(np.clip(f * baseline / max(disparity, 1e-3), lo, hi))
-        u, v = blobs["left"].centroid
+        focal_baseline = -self.optimizer.projections["right"][0, 3]
+        near, far = self.params.depth_range_m
+        right = evidence["right"]
+        # However poorly the blob matches (the arm or the haze may hide it in the right image), its best shift is
+        # the best guess of the depth there is: refusing poor matches lost more good detections than wrong
+        # ones it saved (docs/decisions.md: "Blob disparity").
+        matched = blob_disparity(blob, right.probability > 0.5, right.masked == 0, (focal_baseline / far, focal_baseline / near))
+        if matched is None:
+            return []
+        depth = focal_baseline / matched[0]
+        u, v = blob.centroid
         ray = np.array([(u - cx) / f, (v - cy) / f, 1.0])
         centre = ray * depth
-        rotations = self._orientations(ray / np.linalg.norm(ray), blobs["left"].direction)
+        rotations = self._orientations(ray / np.linalg.norm(ray), blob.direction)
         starts = [make_T(R, centre - R @ self.body.centre) for R in rotations]
         # A tilt that puts part of the body at or behind the camera is no hypothesis.
         starts = [T for T in starts if not self.optimizer.too_near_camera(T)]
@@ -170,7 +181,7 @@ class Detector:
         if not coarse:
             return []
         disparity = None if self.depth is None else view.disparity_of_poses([r.T_rect_obj for r in coarse], evidence)
-        scored = [Hypothesis(r, self._score(r.T_rect_obj, {side: c.silhouette for side, c in r.contours.items()}, evidence, disparity)) for r in coarse]
+        scored = [Hypothesis(r, self._score(r.T_rect_obj, r.silhouettes, evidence, disparity)) for r in coarse]
         measurements = Measurements(evidence, disparity)
         refined = []
         for h in ranked(scored, self.params.keep, self.distinct):
@@ -202,7 +213,7 @@ class Detector:
     def _score(self, T_rect_obj: NDArray[np.float64], silhouettes: dict[str, NDArray[np.uint8]], evidence: dict[str, EvidenceImage],
                disparity: DisparityImage | None) -> float:  # fmt: skip
         """The silhouettes' IoU (the worse camera's), scaled down where the stereo clearly contradicts the pose."""
-        iou = min(silhouette_iou(silhouettes[side], evidence[side]) for side in evidence)
+        iou = weaker_iou(silhouettes, evidence)
         if disparity is None or self.depth is None:
             return iou
         agreement = self.depth.agreement(T_rect_obj, disparity, self.params.agreement_sigma_px)
@@ -233,16 +244,63 @@ def _align(a_obj: NDArray, b_obj: NDArray, a_cam: NDArray, b_hint: NDArray) -> N
     return cam @ obj.T
 
 
-def largest_blob(mask: NDArray[np.bool_], min_area_px: int) -> Blob | None:
-    """The largest connected component of `mask` with its centroid and principal direction, if big enough."""
-    count, labels, stats, centroids = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+def largest_blob(mask: NDArray[np.bool_], min_area_px: int, hidden: NDArray[np.bool_] | None = None) -> Blob | None:
+    """The connected region of `mask` with the most pixels, with its centroid and principal direction, if big enough.
+
+    Pixels `hidden` (the arm's mask) connect what they separate: an object the arm crosses is one region, not two."""
+    joined = mask if hidden is None else mask | hidden
+    count, labels = cv2.connectedComponents(joined.astype(np.uint8), connectivity=8)
     if count < 2:
         return None
-    k = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-    area = int(stats[k, cv2.CC_STAT_AREA])
-    if area < min_area_px:
+    areas = np.bincount(labels[mask], minlength=count)
+    k = 1 + int(np.argmax(areas[1:]))
+    if areas[k] < min_area_px:
         return None
-    ys, xs = np.nonzero(labels == k)
+    ys, xs = np.nonzero((labels == k) & mask)
+    x0, y0, x1, y1 = int(xs.min()), int(ys.min()), int(xs.max()) + 1, int(ys.max()) + 1
+    inside = np.zeros((y1 - y0, x1 - x0), np.uint8)
+    inside[ys - y0, xs - x0] = 1
     pts = np.stack([xs, ys], axis=1).astype(float)
-    _, _, axes = np.linalg.svd(pts - pts.mean(axis=0), full_matrices=False)
-    return Blob(area, np.asarray(centroids[k], float), axes[0])
+    centroid = pts.mean(axis=0)
+    _, _, axes = np.linalg.svd(pts - centroid, full_matrices=False)
+    return Blob(int(areas[k]), centroid, axes[0], (x0, y0, x1, y1), inside)
+
+
+def blob_disparity(blob: Blob, right: NDArray[np.bool_], seen: NDArray[np.bool_], span_px: tuple[float, float],
+                   margin_px: int = 8) -> tuple[float, float] | None:  # fmt: skip
+    """The disparity (px, sub-pixel) within `span_px` at which the left image's `blob`, shifted left along its rows,
+    best overlaps the right image's object pixels `right`, and that overlap as an IoU (1: the same pixels); None
+    when the span holds no whole pixel.
+
+    The IoU counts only the blob's pixels that land on `seen` pixels of the right image (not masked, not
+    beyond its border), so a blob the arm or the border cuts there still finds its match; and it counts the
+    right image's object pixels over the blob's box widened by `margin_px` each side, so a shift that leaves
+    part of the matching blob just outside the box loses."""
+    x0, y0, x1, y1 = blob.box
+    lo, hi = int(np.ceil(span_px[0])), int(np.floor(span_px[1]))
+    if hi < lo:
+        return None
+    # Right-image columns x0 - hi - margin .. x1 - lo + margin, zero (not seen) beyond the image: entry i of
+    # each shift below is disparity hi - i, the blob's box starting at right column x0 - d, strip column i + margin.
+    first, last = x0 - hi - margin_px, x1 - lo + margin_px
+    strips = np.zeros((2, y1 - y0, last - first), np.float32)
+    a, b = max(first, 0), min(last, right.shape[1])
+    if b > a:
+        strips[0, :, a - first : b - first] = right[y0:y1, a:b] & seen[y0:y1, a:b]
+        strips[1, :, a - first : b - first] = seen[y0:y1, a:b]
+    template = blob.mask.astype(np.float32)
+    inner = slice(margin_px, strips.shape[2] - margin_px)
+    overlap = cv2.matchTemplate(strips[0, :, inner], template, cv2.TM_CCORR)[0]
+    blob_seen = cv2.matchTemplate(strips[1, :, inner], template, cv2.TM_CCORR)[0]
+    right_cum = np.concatenate([[0.0], np.cumsum(strips[0].sum(axis=0))])
+    start = np.arange(len(overlap))
+    right_near = right_cum[start + (x1 - x0) + 2 * margin_px] - right_cum[start]
+    union = blob_seen + right_near - overlap
+    iou = np.where(union > 0, overlap / np.maximum(union, 1e-9), 0.0)
+    i = int(np.argmax(iou))
+    step = 0.0
+    if 0 < i < len(iou) - 1:  # a parabola through the peak and its neighbours
+        before, peak, after = iou[i - 1], iou[i], iou[i + 1]
+        curvature = before - 2 * peak + after
+        step = 0.5 * (before - after) / curvature if curvature < 0 else 0.0
+    return float(hi - (i + step)), float(iou[i])

@@ -63,6 +63,11 @@ class Refinement:
     # refined pose by (linearised at the last iteration). Where a prior held the pose: how hard the data pull.
     data_pull: NDArray[np.float64]
 
+    @property
+    def silhouettes(self) -> dict[str, NDArray[np.uint8]]:
+        """Each camera's filled silhouette at the pose the last contours were drawn at."""
+        return {side: contour.silhouette for side, contour in self.contours.items()}
+
 
 class Optimizer:
     """Refines a pose of `body` seen by rectified cameras `projections` (side -> 3x4 P) from the evidence of `modalities`."""

@@ -31,6 +31,11 @@ def silhouette_iou(silhouette: NDArray[np.uint8], evidence: EvidenceImage) -> fl
     return float(np.count_nonzero(sil & obj) / union) if union else 0.0
 
 
+def weaker_iou(silhouettes: dict[str, NDArray[np.uint8]], evidence: dict[str, EvidenceImage]) -> float:
+    """The pose's quality: the silhouette IoU of the weaker camera (`silhouettes` and `evidence` keyed by camera side)."""
+    return min(silhouette_iou(silhouettes[side], evidence[side]) for side in evidence)
+
+
 def track_quality(cues: dict[str, float]) -> float:
     """A tracked frame's confidence in [0, 1] from its cues (`Tracker`'s `PoseEstimate.cues`): the silhouette
     IoU's ramp times the refinement's stability, the share of the settling ramp done after a lock and the

@@ -49,7 +49,7 @@ from maris_vision.perception.modalities.region import region_modalities
 from maris_vision.perception.optimizer import Optimizer, OptimizerParams, Refinement
 from maris_vision.perception.orientation_memory import OrientationMemory, OrientationMemoryParams
 from maris_vision.perception.preprocess import Preprocessor
-from maris_vision.perception.quality import covariance_cam, silhouette_iou, stability, track_quality
+from maris_vision.perception.quality import covariance_cam, stability, track_quality, weaker_iou
 from maris_vision.perception.recheck import Recheck, RecheckParams
 from maris_vision.perception.rectify import Rectifier
 from maris_vision.perception.roi import RoiGeometry
@@ -247,7 +247,7 @@ class Tracker:
         best = None
         for found in self.detector.detections(view):
             evidence = view.evidence(self.geometry.rois(found.refinement.T_rect_obj), found.evidence)
-            iou = min(silhouette_iou(found.refinement.contours[side].silhouette, evidence[side]) for side in SIDES)
+            iou = weaker_iou(found.refinement.silhouettes, evidence)
             if best is None or iou > best[2]:
                 best = (found, evidence, iou)
             if iou >= self.config.accept_iou:
@@ -283,7 +283,7 @@ class Tracker:
 
     def _judge(self, refined: Refinement, evidence: dict[str, EvidenceImage], view: FrameView, timings, fallback) -> PoseEstimate:
         """Accept or reject the refined pose by its silhouette IoU in both cameras; set state and confidence."""
-        iou = min(silhouette_iou(refined.contours[side].silhouette, evidence[side]) for side in SIDES)
+        iou = weaker_iou(refined.silhouettes, evidence)
         steady = 0.0 if fallback is None else stability(fallback, refined.T_rect_obj)
         if iou >= self.config.accept_iou:
             self._T_rect_obj = refined.T_rect_obj

@@ -7,7 +7,7 @@ from maris_vision.geometry import make_T, rotation_about_axis
 from maris_vision.objects.model import load_object
 from maris_vision.paths import DEFAULT_RIG
 from maris_vision.perception.body import Body
-from maris_vision.perception.detector import Detector, DetectorParams
+from maris_vision.perception.detector import Detector, DetectorParams, blob_disparity, largest_blob
 from maris_vision.perception.evidence import CoreEvidence, Evidence, EvidenceImage, raise_level
 from maris_vision.perception.modalities.depth import DepthModality
 from maris_vision.perception.modalities.region import RegionParams, region_modalities
@@ -24,9 +24,10 @@ T_TRUE = make_T(rotation_about_axis([1.0, 0.0, 0.0], -0.6) @ rotation_about_axis
 
 
 class PaintedEvidence(Evidence):
-    """Fixed probability images: the true silhouette at 0.97 and, with a bleed, a block of 0.7 below it."""
+    """Fixed probability images: the true silhouette at 0.97 and, with a bleed, a block of 0.7 below it; with a
+    distractor, a larger block of 0.97 in the right image only (something else the network calls object)."""
 
-    def __init__(self, body: Body, bleed: bool):
+    def __init__(self, body: Body, bleed: bool, distractor: bool = False):
         self.images = {}
         for side, P in PROJECTIONS.items():
             sil = body.coverage(T_TRUE, P, RIG.size) >= 0.5
@@ -36,6 +37,8 @@ class PaintedEvidence(Evidence):
                 block = np.zeros_like(sil)
                 block[ys.max() - 5 : ys.max() + 90, xs.min() + 40 : xs.max() - 40] = True
                 prob[block & ~sil] = 0.7
+            if distractor and side == "right":
+                prob[:120, 420:] = 0.97
             self.images[side] = prob
 
     def probability(self, side, rgb, roi=None):
@@ -61,8 +64,8 @@ class GivenStereo(FrameView):
         return self.given
 
 
-def _detections(body: Body, bleed: bool, levels: tuple[float, ...], disparity=None):
-    evidence = PaintedEvidence(body, bleed)
+def _detections(body: Body, bleed: bool, levels: tuple[float, ...], disparity=None, distractor: bool = False):
+    evidence = PaintedEvidence(body, bleed, distractor)
     modalities = region_modalities(PROJECTIONS, RIG.size, RegionParams(edge_bias_px=0.0))
     depth = DepthModality(body, RIG.P1, RIG.baseline_m) if disparity is not None else None
     optimizer = Optimizer(body, PROJECTIONS, RIG.size, modalities + ([depth] if depth else []))
@@ -115,3 +118,53 @@ def test_starts_are_ranked_by_their_silhouettes_drawn_coarser_as_at_full_resolut
     drawn = detector._drawn_scores(starts, evidence)
     at_full = np.array([detector.score(T, evidence, None) for T in starts])
     assert drawn[0] > 0.85 and list(np.argsort(-drawn)) == list(np.argsort(-at_full)) == [0, 2, 1, 3]
+
+
+def _boxes(*boxes: tuple[int, int, int, int]) -> np.ndarray:
+    """A 200 x 300 image, True inside each box (x0, y0, x1, y1)."""
+    image = np.zeros((200, 300), bool)
+    for x0, y0, x1, y1 in boxes:
+        image[y0:y1, x0:x1] = True
+    return image
+
+
+@pytest.mark.parametrize(
+    "left, right, hidden, disparity",
+    [
+        # The blob 30 px to the left, and something larger on other rows: not the right image's largest blob.
+        ((100, 50, 160, 80), [(70, 50, 130, 80), (0, 120, 300, 200)], None, 30.0),
+        # 40 px to the left: two thirds of it are off the right image, which counts as not seen.
+        ((10, 50, 70, 80), [(0, 50, 30, 80)], None, 40.0),
+        # The arm's mask over the blob's middle in the right image.
+        ((100, 50, 160, 80), [(70, 50, 90, 80), (120, 50, 130, 80)], (90, 0, 120, 200), 30.0),
+    ],
+    ids=["other-rows", "border", "arm"],
+)
+def test_a_blob_is_matched_where_the_right_image_shows_it(left, right, hidden, disparity):
+    seen = ~_boxes(hidden) if hidden else ~_boxes()
+    d, match = blob_disparity(largest_blob(_boxes(left), 10), _boxes(*right), seen, (5.0, 120.0))
+    assert d == pytest.approx(disparity, abs=0.01) and match > 0.99
+
+
+def test_a_blob_with_nothing_like_it_on_its_rows_matches_poorly():
+    blob, right = largest_blob(_boxes((100, 50, 160, 80)), 10), _boxes((0, 120, 300, 200))
+    _, match = blob_disparity(blob, right, ~_boxes(), (5.0, 120.0))
+    assert match < 0.1
+    assert blob_disparity(blob, right, ~_boxes(), (5.2, 5.8)) is None  # no whole pixel in the span
+
+
+def test_a_larger_blob_in_the_right_image_alone_does_not_misplace_the_detection(pipe):
+    (found,), _ = _detections(pipe, bleed=False, levels=(0.5,), distractor=True)
+    assert np.linalg.norm(found.refinement.T_rect_obj[:3, 3] - T_TRUE[:3, 3]) < 0.02
+
+
+def test_the_arms_mask_joins_the_parts_of_the_object_it_separates():
+    mask = np.zeros((200, 300), bool)
+    mask[50:80, 100:140] = True
+    mask[50:80, 160:190] = True  # the object's other side of the arm, the smaller part
+    mask[150:190, 10:60] = True  # something else, larger than either part
+    hidden = np.zeros_like(mask)
+    hidden[:, 140:160] = True
+    blob = largest_blob(mask, 10, hidden)
+    assert blob.area == 30 * 70 and blob.box == (100, 50, 190, 80)
+    assert largest_blob(mask, 10).box == (10, 150, 60, 190)  # without the mask: the other thing
