@@ -152,7 +152,8 @@ class Detector:
         """Place the body from the left blob's disparity and direction, refine every orientation hypothesis briefly,
         then the few best distinct ones in full: those, best first.
 
-        Empty when the depth range holds no disparity, or every hypothesis puts part of the body at or behind the camera.
+        Empty when no disparity of the depth range lays the blob over the right image's object pixels, or every
+        hypothesis puts part of the body at or behind the camera.
         """
         P = self.optimizer.projections["left"]
         f, cx, cy = P[0, 0], P[0, 2], P[1, 2]
@@ -161,7 +162,7 @@ class Detector:
         right = evidence["right"]
         # However poorly the blob matches (the arm or the haze may hide it in the right image), its best shift is
         # the best guess of the depth there is: refusing poor matches lost more good detections than wrong
-        # ones it saved (docs/decisions.md: "Blob disparity").
+        # ones it saved (docs/decisions.md: "Blob disparity"). No shift overlapping at all is no guess.
         matched = blob_disparity(blob, right.probability > 0.5, right.masked == 0, (focal_baseline / far, focal_baseline / near))
         if matched is None:
             return []
@@ -269,19 +270,19 @@ def largest_blob(mask: NDArray[np.bool_], min_area_px: int, hidden: NDArray[np.b
 def blob_disparity(blob: Blob, right: NDArray[np.bool_], seen: NDArray[np.bool_], span_px: tuple[float, float],
                    margin_px: int = 8) -> tuple[float, float] | None:  # fmt: skip
     """The disparity (px, sub-pixel) within `span_px` at which the left image's `blob`, shifted left along its rows,
-    best overlaps the right image's object pixels `right`, and that overlap as an IoU (1: the same pixels); None
-    when the span holds no whole pixel.
+    best overlaps the right image's object pixels `right` where they are `seen`, and that overlap as an IoU (1:
+    the same pixels); None when the span holds no whole pixel or no shift overlaps at all.
 
     The IoU counts only the blob's pixels that land on `seen` pixels of the right image (not masked, not
     beyond its border), so a blob the arm or the border cuts there still finds its match; and it counts the
-    right image's object pixels over the blob's box widened by `margin_px` each side, so a shift that leaves
-    part of the matching blob just outside the box loses."""
+    right image's seen object pixels over the blob's rows and columns widened by `margin_px` each side, so a
+    shift that leaves part of the matching blob just outside the blob's box loses."""
     x0, y0, x1, y1 = blob.box
     lo, hi = int(np.ceil(span_px[0])), int(np.floor(span_px[1]))
     if hi < lo:
         return None
-    # Right-image columns x0 - hi - margin .. x1 - lo + margin, zero (not seen) beyond the image: entry i of
-    # each shift below is disparity hi - i, the blob's box starting at right column x0 - d, strip column i + margin.
+    # Right-image columns x0 - hi - margin .. x1 - lo + margin, zero (not seen) beyond the image. Entry i of each
+    # matchTemplate output is disparity d = hi - i: the blob's box starting at right column x0 - d, strip column i + margin.
     first, last = x0 - hi - margin_px, x1 - lo + margin_px
     strips = np.zeros((2, y1 - y0, last - first), np.float32)
     a, b = max(first, 0), min(last, right.shape[1])
@@ -290,14 +291,18 @@ def blob_disparity(blob: Blob, right: NDArray[np.bool_], seen: NDArray[np.bool_]
         strips[1, :, a - first : b - first] = seen[y0:y1, a:b]
     template = blob.mask.astype(np.float32)
     inner = slice(margin_px, strips.shape[2] - margin_px)
-    overlap = cv2.matchTemplate(strips[0, :, inner], template, cv2.TM_CCORR)[0]
-    blob_seen = cv2.matchTemplate(strips[1, :, inner], template, cv2.TM_CCORR)[0]
+    # Both are pixel counts; matchTemplate correlates by FFT, whose round-off would otherwise make an empty
+    # union (the blob wholly unseen, nothing near it) a ratio of noise.
+    overlap = np.rint(cv2.matchTemplate(strips[0, :, inner], template, cv2.TM_CCORR)[0])
+    blob_seen = np.rint(cv2.matchTemplate(strips[1, :, inner], template, cv2.TM_CCORR)[0])
     right_cum = np.concatenate([[0.0], np.cumsum(strips[0].sum(axis=0))])
     start = np.arange(len(overlap))
     right_near = right_cum[start + (x1 - x0) + 2 * margin_px] - right_cum[start]
     union = blob_seen + right_near - overlap
     iou = np.where(union > 0, overlap / np.maximum(union, 1e-9), 0.0)
     i = int(np.argmax(iou))
+    if iou[i] == 0:
+        return None
     step = 0.0
     if 0 < i < len(iou) - 1:  # a parabola through the peak and its neighbours
         before, peak, after = iou[i - 1], iou[i], iou[i + 1]

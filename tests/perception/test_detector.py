@@ -146,11 +146,44 @@ def test_a_blob_is_matched_where_the_right_image_shows_it(left, right, hidden, d
     assert d == pytest.approx(disparity, abs=0.01) and match > 0.99
 
 
-def test_a_blob_with_nothing_like_it_on_its_rows_matches_poorly():
+def test_a_blob_with_nothing_on_its_rows_has_no_disparity():
     blob, right = largest_blob(_boxes((100, 50, 160, 80)), 10), _boxes((0, 120, 300, 200))
-    _, match = blob_disparity(blob, right, ~_boxes(), (5.0, 120.0))
-    assert match < 0.1
-    assert blob_disparity(blob, right, ~_boxes(), (5.2, 5.8)) is None  # no whole pixel in the span
+    assert blob_disparity(blob, right, ~_boxes(), (5.0, 120.0)) is None
+    assert blob_disparity(blob, _boxes((70, 50, 130, 80)), ~_boxes(), (5.2, 5.8)) is None  # no whole pixel in the span
+
+
+def _iou_at(blob, right, seen, d: int, margin_px: int) -> float:
+    """`blob_disparity`'s IoU at one whole disparity, pixel by pixel."""
+    x0, y0, x1, y1 = blob.box
+    ys, xs = np.nonzero(blob.mask)
+    ys, cols = ys + y0, xs + x0 - d
+    inside = (cols >= 0) & (cols < right.shape[1])
+    on_seen = np.zeros(len(cols), bool)
+    on_seen[inside] = seen[ys[inside], cols[inside]]
+    overlap = np.count_nonzero(right[ys[on_seen], cols[on_seen]])
+    a, b = max(x0 - d - margin_px, 0), min(x1 - d + margin_px, right.shape[1])
+    near = np.count_nonzero((right & seen)[y0:y1, a:b]) if b > a else 0
+    union = np.count_nonzero(on_seen) + near - overlap
+    return overlap / union if union else 0.0
+
+
+def test_the_disparity_is_the_best_overlap_over_the_whole_span_near_the_border():
+    # The rig's span (0.25-5 m: about 14-275 px) for blobs on the left of the image, where most shifts put
+    # the blob wholly beyond the right image's border (an empty union must not read as an overlap).
+    rng = np.random.default_rng(5)
+    span = (-RIG.P2[0, 3] / 5.0, -RIG.P2[0, 3] / 0.25)
+    for _ in range(20):
+        shift = int(rng.integers(20, 120))
+        x0, y0 = int(rng.integers(max(shift - 40, 0), 200)), int(rng.integers(0, 400))  # at least a third of it in the right image
+        left = np.zeros((480, 640), bool)
+        left[y0 : y0 + 40, x0 : x0 + 60] = rng.random((40, 60)) < 0.8
+        right = np.zeros_like(left)
+        right[:, : 640 - shift] = left[:, shift:]
+        seen = rng.random(left.shape) < 0.9
+        blob = largest_blob(left, 10)
+        found = blob_disparity(blob, right & seen, seen, span)
+        brute = max(_iou_at(blob, right & seen, seen, d, 8) for d in range(int(np.ceil(span[0])), int(span[1]) + 1))
+        assert found is not None and found[1] == pytest.approx(brute, abs=1e-6) and abs(found[0] - shift) < 0.5
 
 
 def test_a_larger_blob_in_the_right_image_alone_does_not_misplace_the_detection(pipe):
