@@ -41,7 +41,7 @@ from maris_vision.geometry import invert_T, make_T, se3_exp, transform_points
 from maris_vision.perception.body import Body
 from maris_vision.perception.evidence import EvidenceImage
 from maris_vision.perception.optimizer import Refinement
-from maris_vision.perception.quality import confidence_from_iou, silhouette_iou, stability
+from maris_vision.perception.quality import confidence_from_iou, stability, weaker_iou
 from maris_vision.rig import SIDES, StereoRig
 from maris_vision.robot import FINGER_JOINTS, UVMSModel
 
@@ -147,7 +147,7 @@ class InHand:
     def judge(self, predicted: NDArray[np.float64], refined: Refinement, evidence: dict[str, EvidenceImage]) -> HeldPose:
         """The held pose of this frame from the hand's prediction and its refinement on the visible parts; the offset follows accepted evidence."""
         p = self.params
-        iou = min(silhouette_iou(refined.contours[side].silhouette, evidence[side]) for side in SIDES)
+        iou = weaker_iou(refined.silhouettes, evidence)
         seen = min(_visible_share(refined.contours[side].silhouette, evidence[side]) for side in SIDES)
         if seen < p.seen_low:
             return HeldPose(predicted, 0.0, f"held: {100 * seen:.0f} % of the object visible between the fingers, pose from the hand's kinematics")
