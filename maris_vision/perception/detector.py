@@ -2,9 +2,12 @@
 
 The network's object probability over each whole rectified image gives the object's largest blob
 in the left image (arm pixels removed). The column shift at which that blob best overlaps the right
-image's object pixels, along the same rows, is its disparity, hence the depth; the left blob's
-centroid ray at that depth places the object's centre. (Not the offset of the two images' largest
-blobs: the right one may be another thing, or the object cut by the image border.)
+image's object pixels, along the same rows, is its disparity, hence the depth. (Not the offset of the
+two images' largest blobs: the right one may be another thing, or the object cut by the image border.)
+The network then takes a closer look at the blob's region in each image (the right one shifted by that
+disparity), which it reads far better than a whole image, and everything after reads that evidence:
+the blob and its disparity again, then the left blob's centroid ray at that depth places the object's
+centre.
 The left blob's principal direction fixes the image direction of the model's longest axis, which
 leaves its sign, its tilt towards the camera and the roll about it: each combination is one
 start, drawn and scored by its silhouettes; the best starts are refined briefly from coarse to fine,
@@ -39,6 +42,7 @@ from maris_vision.perception.modalities.base import Measurements
 from maris_vision.perception.modalities.depth import DepthModality
 from maris_vision.perception.optimizer import Optimizer, Refinement, Schedule
 from maris_vision.perception.quality import weaker_iou
+from maris_vision.perception.roi import clip_roi
 from maris_vision.perception.roi_stereo import DisparityImage
 from maris_vision.perception.view import FrameView
 
@@ -60,6 +64,9 @@ class DetectorParams:
     # Object-probability levels tried in turn. At 0.5 a bleed of weaker probability over the lit
     # seabed can merge with the object's blob (turbid water, moving light); at 0.85 or 0.95 only the core is left.
     levels: tuple[float, ...] = (0.5, 0.85, 0.95)
+    # The closer look's right-image region: the left one shifted by the blob's disparity, widened by this share of
+    # its width each side (the disparity from the whole image's evidence may be off by that much).
+    closer_slack: float = 0.25
     same_blob_ratio: float = 0.8  # a higher level whose blobs keep this share of the area adds nothing new
     agreement_sigma_px: float = 3.0  # disparity residual scale of the stereo agreement (about the matcher's bias in haze)
     # Stereo agreement from which a hypothesis's IoU counts in full; below it, the score falls in
@@ -125,28 +132,62 @@ class Detector:
         """The best refined hypothesis at each evidence level in turn (lazily: the caller stops at one it accepts).
 
         With the view's stereo (and a depth modality), hypotheses are also scored by depth."""
-        w, h = self.optimizer.size
-        full = (0, 0, w, h)
         masks = view.masks
         probability = {side: self.evidence.probability(side, image, None) for side, image in view.rectified.items()}
         first_area: dict[str, int] = {}
         for level in self.params.levels:
-            evidence = {
-                side: EvidenceImage.of(raise_level(p, level), full, None if masks is None else masks[side], self.evidence.edge_bias_px)
-                for side, p in probability.items()
-            }
+            evidence = {side: self._evidence_image(p, level, masks, side) for side, p in probability.items()}
             blobs = {side: largest_blob(ev.probability > 0.5, self.params.min_area_px, ev.masked > 0) for side, ev in evidence.items()}
             if blobs["left"] is None or blobs["right"] is None:
                 return  # a higher level only shrinks the blobs
             if first_area and all(blobs[s].area > self.params.same_blob_ratio * first_area[s] for s in blobs):
                 continue  # the core is the whole blob: nothing new to try at this level
             first_area = first_area or {s: b.area for s, b in blobs.items()}
-            hypotheses = self._hypotheses(evidence, blobs["left"], view)
+            evidence, blob = self._closer_look(probability, evidence, blobs["left"], view, level)
+            hypotheses = self._hypotheses(evidence, blob, view)
             if not hypotheses:
                 continue
             best, *rivals = hypotheses
             level_evidence = self.evidence if level == 0.5 else CoreEvidence(self.evidence, level)
             yield Detection(best.refinement, level_evidence, best.score, tuple(rivals), self.params.tie_margin)
+
+    def _evidence_image(self, probability: NDArray[np.float32], level: float, masks: dict[str, NDArray[np.bool_]] | None,
+                        side: str) -> EvidenceImage:  # fmt: skip
+        """One camera's whole-image evidence at an object-probability level, the arm masked."""
+        w, h = self.optimizer.size
+        return EvidenceImage.of(raise_level(probability, level), (0, 0, w, h), None if masks is None else masks[side], self.evidence.edge_bias_px)
+
+    def _closer_look(self, probability: dict[str, NDArray[np.float32]], evidence: dict[str, EvidenceImage], blob: Blob,
+                     view: FrameView, level: float) -> tuple[dict[str, EvidenceImage], Blob]:  # fmt: skip
+        """The evidence with the network's own look at the blob's region in each camera, and the left blob in it.
+
+        The network reads a whole image far worse than a region around the object, the input a tracked frame
+        gives it (docs/decisions.md: "A closer look at the blob"): in the left image the blob's box grown as a
+        tracked ROI is, in the right image that box shifted by the blob's disparity and widened by
+        `closer_slack` of its width each side. Outside them the whole image's evidence stays. Without a
+        disparity, or when the closer look finds no blob, the whole image's evidence and blob are kept."""
+        matched = self._blob_disparity(blob, evidence["right"])
+        if matched is None:
+            return evidence, blob
+        x0, y0, x1, y1 = view.geometry.around(np.array(blob.box[:2], float), np.array(blob.box[2:], float))
+        slack = self.params.closer_slack * (x1 - x0)
+        w, h = self.optimizer.size
+        rois = {"left": (x0, y0, x1, y1),
+                "right": clip_roi((int(np.floor(x0 - matched[0] - slack)), y0, int(np.ceil(x1 - matched[0] + slack)), y1), w, h)}  # fmt: skip
+        closer = {}
+        for side, (rx0, ry0, rx1, ry1) in rois.items():
+            p = probability[side].copy()
+            if rx1 > rx0 and ry1 > ry0:
+                p[ry0:ry1, rx0:rx1] = self.evidence.probability(side, view.rectified[side], (rx0, ry0, rx1, ry1))
+            closer[side] = self._evidence_image(p, level, view.masks, side)
+        found = largest_blob(closer["left"].probability > 0.5, self.params.min_area_px, closer["left"].masked > 0)
+        return (closer, found) if found is not None else (evidence, blob)
+
+    def _blob_disparity(self, blob: Blob, right: EvidenceImage) -> tuple[float, float] | None:
+        """`blob_disparity` of the left blob against the right camera's evidence over the detector's depth range."""
+        focal_baseline = -self.optimizer.projections["right"][0, 3]
+        near, far = self.params.depth_range_m
+        return blob_disparity(blob, right.probability > 0.5, right.masked == 0, (focal_baseline / far, focal_baseline / near))
 
     def _hypotheses(self, evidence: dict[str, EvidenceImage], blob: Blob, view: FrameView) -> list[Hypothesis]:
         """Place the body from the left blob's disparity and direction, refine every orientation hypothesis briefly,
@@ -158,12 +199,10 @@ class Detector:
         P = self.optimizer.projections["left"]
         f, cx, cy = P[0, 0], P[0, 2], P[1, 2]
         focal_baseline = -self.optimizer.projections["right"][0, 3]
-        near, far = self.params.depth_range_m
-        right = evidence["right"]
         # However poorly the blob matches (the arm or the haze may hide it in the right image), its best shift is
         # the best guess of the depth there is: refusing poor matches lost more good detections than wrong
         # ones it saved (docs/decisions.md: "Blob disparity"). No shift overlapping at all is no guess.
-        matched = blob_disparity(blob, right.probability > 0.5, right.masked == 0, (focal_baseline / far, focal_baseline / near))
+        matched = self._blob_disparity(blob, evidence["right"])
         if matched is None:
             return []
         depth = focal_baseline / matched[0]

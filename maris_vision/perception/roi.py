@@ -57,7 +57,11 @@ class RoiGeometry:
         if len(X) == 0:
             return 0, 0, w, h
         uv = projection(P, X)
-        lo, hi = uv.min(axis=0), uv.max(axis=0)
+        return self.around(uv.min(axis=0), uv.max(axis=0))
+
+    def around(self, lo: NDArray[np.float64], hi: NDArray[np.float64]) -> Roi:
+        """The ROI of an image box from corner `lo` to `hi` (u, v): grown, clipped to the image (the whole image if degenerate)."""
+        w, h = self.size
         grow = self.growth * (hi - lo) / 2 + self.pad_px
         x0, y0 = np.floor(np.maximum(lo - grow, 0)).astype(int)
         x1, y1 = np.ceil(np.minimum(hi + grow, [w, h])).astype(int)

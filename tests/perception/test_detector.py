@@ -12,7 +12,7 @@ from maris_vision.perception.evidence import CoreEvidence, Evidence, EvidenceIma
 from maris_vision.perception.modalities.depth import DepthModality
 from maris_vision.perception.modalities.region import RegionParams, region_modalities
 from maris_vision.perception.optimizer import Optimizer
-from maris_vision.perception.quality import silhouette_iou
+from maris_vision.perception.quality import silhouette_iou, weaker_iou
 from maris_vision.perception.roi import RoiGeometry
 from maris_vision.perception.view import FrameView
 from maris_vision.rig import StereoRig
@@ -46,6 +46,20 @@ class PaintedEvidence(Evidence):
         return self.images[side][y0:y1, x0:x1]
 
 
+class BlurryWholeImage(PaintedEvidence):
+    """The network's two readings of an image: a region around the object exact, the whole image with every other
+    8 x 8 block of the object read as background (as it reads a wheel's spokes, at the whole image's coarser scale)."""
+
+    def __init__(self, body: Body):
+        super().__init__(body, bleed=False)
+        ys, xs = np.mgrid[: RIG.size[1], : RIG.size[0]]
+        holes = ((ys // 8 + xs // 8) % 2 == 0) & (ys > 0)
+        self.whole = {side: np.where(holes, 0.03, image).astype(np.float32) for side, image in self.images.items()}
+
+    def probability(self, side, rgb, roi=None):
+        return self.whole[side] if roi is None else super().probability(side, rgb, roi)
+
+
 @pytest.fixture(scope="module")
 def pipe() -> Body:
     return Body(load_object("pipe_orange"))
@@ -64,8 +78,8 @@ class GivenStereo(FrameView):
         return self.given
 
 
-def _detections(body: Body, bleed: bool, levels: tuple[float, ...], disparity=None, distractor: bool = False):
-    evidence = PaintedEvidence(body, bleed, distractor)
+def _detections(body: Body, bleed: bool, levels: tuple[float, ...], disparity=None, distractor: bool = False, evidence=None):
+    evidence = evidence or PaintedEvidence(body, bleed, distractor)
     modalities = region_modalities(PROJECTIONS, RIG.size, RegionParams(edge_bias_px=0.0))
     depth = DepthModality(body, RIG.P1, RIG.baseline_m) if disparity is not None else None
     optimizer = Optimizer(body, PROJECTIONS, RIG.size, modalities + ([depth] if depth else []))
@@ -201,3 +215,14 @@ def test_the_arms_mask_joins_the_parts_of_the_object_it_separates():
     blob = largest_blob(mask, 10, hidden)
     assert blob.area == 30 * 70 and blob.box == (100, 50, 190, 80)
     assert largest_blob(mask, 10).box == (10, 150, 60, 190)  # without the mask: the other thing
+
+
+def test_the_blob_is_looked_at_closer_where_the_whole_image_reads_it_poorly(pipe):
+    evidence = BlurryWholeImage(pipe)
+    full = (0, 0, *RIG.size)
+    whole = {side: EvidenceImage.of(evidence.probability(side, None), full, None) for side in PROJECTIONS}
+    true_silhouettes = {side: pipe.silhouette(T_TRUE, P, RIG.size) for side, P in PROJECTIONS.items()}
+    assert weaker_iou(true_silhouettes, whole) < 0.6  # in the whole image's reading even the true pose would fail
+    (found,), _ = _detections(pipe, bleed=False, levels=(0.5,), evidence=evidence)
+    assert found.score > 0.9  # scored in the closer look's evidence: both regions read exactly
+    assert np.linalg.norm(found.refinement.T_rect_obj[:3, 3] - T_TRUE[:3, 3]) < 0.02
