@@ -46,6 +46,8 @@ from maris_vision.perception.roi import clip_roi
 from maris_vision.perception.roi_stereo import DisparityImage
 from maris_vision.perception.view import FrameView
 
+MIN_CLOSER_SIDE_PX = 16  # a closer look's region narrower or lower than this (cut by the border) is not looked at
+
 
 @dataclass(frozen=True)
 class DetectorParams:
@@ -164,8 +166,9 @@ class Detector:
         The network reads a whole image far worse than a region around the object, the input a tracked frame
         gives it (docs/decisions.md: "A closer look at the blob"): in the left image the blob's box grown as a
         tracked ROI is, in the right image that box shifted by the blob's disparity and widened by
-        `closer_slack` of its width each side. Outside them the whole image's evidence stays. Without a
-        disparity, or when the closer look finds no blob, the whole image's evidence and blob are kept."""
+        `closer_slack` of its width each side. Outside them the whole image's evidence stays. The blob is the
+        region of the closer look that overlaps the first blob most. Without a disparity, or when the closer look
+        finds no such region, the whole image's evidence and blob are kept."""
         matched = self._blob_disparity(blob, evidence["right"])
         if matched is None:
             return evidence, blob
@@ -175,12 +178,13 @@ class Detector:
         rois = {"left": (x0, y0, x1, y1),
                 "right": clip_roi((int(np.floor(x0 - matched[0] - slack)), y0, int(np.ceil(x1 - matched[0] + slack)), y1), w, h)}  # fmt: skip
         closer = {}
-        for side, (rx0, ry0, rx1, ry1) in rois.items():
+        for side, roi in rois.items():
             p = probability[side].copy()
-            if rx1 > rx0 and ry1 > ry0:
-                p[ry0:ry1, rx0:rx1] = self.evidence.probability(side, view.rectified[side], (rx0, ry0, rx1, ry1))
+            rx0, ry0, rx1, ry1 = roi
+            if min(rx1 - rx0, ry1 - ry0) >= MIN_CLOSER_SIDE_PX:  # a sliver the border leaves would be stretched to noise
+                p[ry0:ry1, rx0:rx1] = view.probability(side, roi, self.evidence)
             closer[side] = self._evidence_image(p, level, view.masks, side)
-        found = largest_blob(closer["left"].probability > 0.5, self.params.min_area_px, closer["left"].masked > 0)
+        found = overlapping_blob(closer["left"].probability > 0.5, blob, self.params.min_area_px, closer["left"].masked > 0)
         return (closer, found) if found is not None else (evidence, blob)
 
     def _blob_disparity(self, blob: Blob, right: EvidenceImage) -> tuple[float, float] | None:
@@ -288,14 +292,36 @@ def largest_blob(mask: NDArray[np.bool_], min_area_px: int, hidden: NDArray[np.b
     """The connected region of `mask` with the most pixels, with its centroid and principal direction, if big enough.
 
     Pixels `hidden` (the arm's mask) connect what they separate: an object the arm crosses is one region, not two."""
-    joined = mask if hidden is None else mask | hidden
-    count, labels = cv2.connectedComponents(joined.astype(np.uint8), connectivity=8)
+    count, labels = _regions(mask, hidden)
     if count < 2:
         return None
     areas = np.bincount(labels[mask], minlength=count)
     k = 1 + int(np.argmax(areas[1:]))
-    if areas[k] < min_area_px:
+    return _blob(labels, mask, k) if areas[k] >= min_area_px else None
+
+
+def overlapping_blob(mask: NDArray[np.bool_], blob: Blob, min_area_px: int, hidden: NDArray[np.bool_] | None = None) -> Blob | None:
+    """The connected region of `mask` (joined by `hidden` as in `largest_blob`) that shares the most pixels with
+    `blob`, if big enough; None when none shares any."""
+    count, labels = _regions(mask, hidden)
+    x0, y0, x1, y1 = blob.box
+    shared = labels[y0:y1, x0:x1][(blob.mask > 0) & mask[y0:y1, x0:x1]]
+    overlaps = np.bincount(shared, minlength=count)
+    overlaps[0] = 0
+    k = int(np.argmax(overlaps))
+    if overlaps[k] == 0 or np.count_nonzero((labels == k) & mask) < min_area_px:
         return None
+    return _blob(labels, mask, k)
+
+
+def _regions(mask: NDArray[np.bool_], hidden: NDArray[np.bool_] | None) -> tuple[int, NDArray[np.int32]]:
+    """The connected regions (8-connected, label 0 the rest) of `mask` with the `hidden` pixels joining them."""
+    joined = mask if hidden is None else mask | hidden
+    return cv2.connectedComponents(joined.astype(np.uint8), connectivity=8)
+
+
+def _blob(labels: NDArray[np.int32], mask: NDArray[np.bool_], k: int) -> Blob:
+    """Region `k`'s pixels of `mask` as a blob."""
     ys, xs = np.nonzero((labels == k) & mask)
     x0, y0, x1, y1 = int(xs.min()), int(ys.min()), int(xs.max()) + 1, int(ys.max()) + 1
     inside = np.zeros((y1 - y0, x1 - x0), np.uint8)
@@ -303,7 +329,7 @@ def largest_blob(mask: NDArray[np.bool_], min_area_px: int, hidden: NDArray[np.b
     pts = np.stack([xs, ys], axis=1).astype(float)
     centroid = pts.mean(axis=0)
     _, _, axes = np.linalg.svd(pts - centroid, full_matrices=False)
-    return Blob(int(areas[k]), centroid, axes[0], (x0, y0, x1, y1), inside)
+    return Blob(len(xs), centroid, axes[0], (x0, y0, x1, y1), inside)
 
 
 def blob_disparity(blob: Blob, right: NDArray[np.bool_], seen: NDArray[np.bool_], span_px: tuple[float, float],

@@ -23,16 +23,17 @@ class FrameView:
 
     def evidence(self, rois: dict[str, Roi], provider: Evidence) -> dict[str, EvidenceImage]:
         """Object probability of each camera's ROI from `provider`, arm pixels masked."""
-        out = {}
-        for side, roi in rois.items():
-            image = self.rectified[side]
-            if self.preprocessor is not None:
-                image = image.copy()
-                x0, y0, x1, y1 = roi
-                image[y0:y1, x0:x1] = self.preprocessor(np.ascontiguousarray(image[y0:y1, x0:x1]))
-            prob = provider.probability(side, image, roi)
-            out[side] = EvidenceImage.of(prob, roi, None if self.masks is None else self.masks[side], provider.edge_bias_px)
-        return out
+        return {side: EvidenceImage.of(self.probability(side, roi, provider), roi, None if self.masks is None else self.masks[side],
+                                       provider.edge_bias_px) for side, roi in rois.items()}  # fmt: skip
+
+    def probability(self, side: str, roi: Roi, provider: Evidence) -> NDArray[np.float32]:
+        """Object probability of one camera's ROI from `provider`, the ROI preprocessed first if the view says so."""
+        image = self.rectified[side]
+        if self.preprocessor is not None:
+            image = image.copy()
+            x0, y0, x1, y1 = roi
+            image[y0:y1, x0:x1] = self.preprocessor(np.ascontiguousarray(image[y0:y1, x0:x1]))
+        return provider.probability(side, image, roi)
 
     def disparity(self, evidence: dict[str, EvidenceImage], roi: Roi, span: tuple[float, float]) -> DisparityImage | None:
         """The stereo of the left ROI's object pixels over a depth span (None without stereo)."""

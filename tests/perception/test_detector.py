@@ -7,7 +7,7 @@ from maris_vision.geometry import make_T, rotation_about_axis
 from maris_vision.objects.model import load_object
 from maris_vision.paths import DEFAULT_RIG
 from maris_vision.perception.body import Body
-from maris_vision.perception.detector import Detector, DetectorParams, blob_disparity, largest_blob
+from maris_vision.perception.detector import Detector, DetectorParams, blob_disparity, largest_blob, overlapping_blob
 from maris_vision.perception.evidence import CoreEvidence, Evidence, EvidenceImage, raise_level
 from maris_vision.perception.modalities.depth import DepthModality
 from maris_vision.perception.modalities.region import RegionParams, region_modalities
@@ -55,9 +55,13 @@ class BlurryWholeImage(PaintedEvidence):
         ys, xs = np.mgrid[: RIG.size[1], : RIG.size[0]]
         holes = ((ys // 8 + xs // 8) % 2 == 0) & (ys > 0)
         self.whole = {side: np.where(holes, 0.03, image).astype(np.float32) for side, image in self.images.items()}
+        self.asked = []
 
     def probability(self, side, rgb, roi=None):
-        return self.whole[side] if roi is None else super().probability(side, rgb, roi)
+        if roi is None:
+            return self.whole[side]
+        self.asked.append((side, roi))
+        return super().probability(side, rgb, roi)
 
 
 @pytest.fixture(scope="module")
@@ -78,12 +82,13 @@ class GivenStereo(FrameView):
         return self.given
 
 
-def _detections(body: Body, bleed: bool, levels: tuple[float, ...], disparity=None, distractor: bool = False, evidence=None):
+def _detections(body: Body, bleed: bool, levels: tuple[float, ...], disparity=None, distractor: bool = False, evidence=None,
+                closer_slack: float = DetectorParams.closer_slack):  # fmt: skip
     evidence = evidence or PaintedEvidence(body, bleed, distractor)
     modalities = region_modalities(PROJECTIONS, RIG.size, RegionParams(edge_bias_px=0.0))
     depth = DepthModality(body, RIG.P1, RIG.baseline_m) if disparity is not None else None
     optimizer = Optimizer(body, PROJECTIONS, RIG.size, modalities + ([depth] if depth else []))
-    detector = Detector(body, optimizer, evidence, depth, DetectorParams(levels=levels))
+    detector = Detector(body, optimizer, evidence, depth, DetectorParams(levels=levels, closer_slack=closer_slack))
     view = GivenStereo(disparity)
     return list(detector.detections(view)), view
 
@@ -223,6 +228,25 @@ def test_the_blob_is_looked_at_closer_where_the_whole_image_reads_it_poorly(pipe
     whole = {side: EvidenceImage.of(evidence.probability(side, None), full, None) for side in PROJECTIONS}
     true_silhouettes = {side: pipe.silhouette(T_TRUE, P, RIG.size) for side, P in PROJECTIONS.items()}
     assert weaker_iou(true_silhouettes, whole) < 0.6  # in the whole image's reading even the true pose would fail
-    (found,), _ = _detections(pipe, bleed=False, levels=(0.5,), evidence=evidence)
+    # No slack: the right image's region is the left one shifted by the blob's disparity, and must hold the object.
+    (found,), view = _detections(pipe, bleed=False, levels=(0.5,), evidence=evidence, closer_slack=0.0)
     assert found.score > 0.9  # scored in the closer look's evidence: both regions read exactly
     assert np.linalg.norm(found.refinement.T_rect_obj[:3, 3] - T_TRUE[:3, 3]) < 0.02
+    asked = dict(evidence.asked[:2])
+    blob = largest_blob(whole["left"].probability > 0.5, DetectorParams.min_area_px)
+    assert asked["left"] == view.geometry.around(np.array(blob.box[:2], float), np.array(blob.box[2:], float))
+    true_right = RoiGeometry(pipe, PROJECTIONS, RIG.size, 0.25, 12).roi(T_TRUE, RIG.P2)
+    assert abs(asked["right"][0] - true_right[0]) < 15 and abs(asked["right"][2] - true_right[2]) < 15
+
+
+def test_the_closer_look_keeps_to_the_region_of_the_first_blob():
+    mask = np.zeros((200, 300), bool)
+    mask[50:80, 100:200] = True  # the object, as the closer look reads it
+    mask[120:190, 10:90] = True  # something larger elsewhere that it never looked at
+    first = largest_blob(np.pad(mask[40:90, 90:210], ((40, 110), (90, 90))), 10)  # the object as the whole image read it
+    blob = overlapping_blob(mask, first, 10)
+    assert blob.box == (100, 50, 200, 80) and largest_blob(mask, 10).box == (10, 120, 90, 190)
+    assert overlapping_blob(mask, first, 5000) is None  # too small
+    empty = np.zeros_like(mask)
+    empty[:10, :10] = True
+    assert overlapping_blob(empty, first, 10) is None  # nothing shares a pixel with it
