@@ -145,8 +145,10 @@ class Detector:
             if first_area and all(blobs[s].area > self.params.same_blob_ratio * first_area[s] for s in blobs):
                 continue  # the core is the whole blob: nothing new to try at this level
             first_area = first_area or {s: b.area for s, b in blobs.items()}
-            evidence, blob = self._closer_look(probability, evidence, blobs["left"], view, level)
-            hypotheses = self._hypotheses(evidence, blob, view)
+            closer = self._closer_look(probability, evidence, blobs["left"], view, level)
+            if closer is None:
+                continue  # no disparity lays the blob over the right image's object pixels: no hypotheses
+            hypotheses = self._hypotheses(*closer, view)
             if not hypotheses:
                 continue
             best, *rivals = hypotheses
@@ -160,18 +162,18 @@ class Detector:
         return EvidenceImage.of(raise_level(probability, level), (0, 0, w, h), None if masks is None else masks[side], self.evidence.edge_bias_px)
 
     def _closer_look(self, probability: dict[str, NDArray[np.float32]], evidence: dict[str, EvidenceImage], blob: Blob,
-                     view: FrameView, level: float) -> tuple[dict[str, EvidenceImage], Blob]:  # fmt: skip
+                     view: FrameView, level: float) -> tuple[dict[str, EvidenceImage], Blob] | None:  # fmt: skip
         """The evidence with the network's own look at the blob's region in each camera, and the left blob in it.
 
         The network reads a whole image far worse than a region around the object, the input a tracked frame
         gives it (docs/decisions.md: "A closer look at the blob"): in the left image the blob's box grown as a
         tracked ROI is, in the right image that box shifted by the blob's disparity and widened by
         `closer_slack` of its width each side. Outside them the whole image's evidence stays. The blob is the
-        region of the closer look that overlaps the first blob most. Without a disparity, or when the closer look
-        finds no such region, the whole image's evidence and blob are kept."""
+        region of the closer look that overlaps the first blob most; when it finds no such region, the whole
+        image's evidence and blob are kept. None without a disparity: nothing to look at in the right image."""
         matched = self._blob_disparity(blob, evidence["right"])
         if matched is None:
-            return evidence, blob
+            return None
         x0, y0, x1, y1 = view.geometry.around(np.array(blob.box[:2], float), np.array(blob.box[2:], float))
         slack = self.params.closer_slack * (x1 - x0)
         w, h = self.optimizer.size
@@ -309,9 +311,10 @@ def overlapping_blob(mask: NDArray[np.bool_], blob: Blob, min_area_px: int, hidd
     overlaps = np.bincount(shared, minlength=count)
     overlaps[0] = 0
     k = int(np.argmax(overlaps))
-    if overlaps[k] == 0 or np.count_nonzero((labels == k) & mask) < min_area_px:
+    if overlaps[k] == 0:
         return None
-    return _blob(labels, mask, k)
+    found = _blob(labels, mask, k)
+    return found if found.area >= min_area_px else None
 
 
 def _regions(mask: NDArray[np.bool_], hidden: NDArray[np.bool_] | None) -> tuple[int, NDArray[np.int32]]:
