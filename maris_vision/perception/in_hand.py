@@ -41,7 +41,7 @@ from maris_vision.geometry import invert_T, make_T, se3_exp, transform_points
 from maris_vision.perception.body import Body
 from maris_vision.perception.evidence import EvidenceImage
 from maris_vision.perception.optimizer import Refinement
-from maris_vision.perception.quality import confidence_from_iou, stability, weaker_iou
+from maris_vision.perception.quality import confidence_from_iou, ramp, stability, weaker_iou
 from maris_vision.rig import SIDES, StereoRig
 from maris_vision.robot import FINGER_JOINTS, UVMSModel
 
@@ -155,7 +155,7 @@ class InHand:
             return HeldPose(predicted, 0.0, f"held: silhouette IoU {iou:.2f} too low, pose from the hand's kinematics")
         if seen >= p.seen_high and not any(_cut_by_border(refined.contours[side].silhouette) for side in SIDES):
             self.T_hand_obj = _blend(self.T_hand_obj, invert_T(self._T_rect_hand) @ refined.T_rect_obj, p.follow_gain)
-        view = float(np.clip((seen - p.seen_low) / (p.seen_high - p.seen_low), 0.0, 1.0))
+        view = ramp(seen, p.seen_low, p.seen_high)
         T_data = refined.T_rect_obj @ se3_exp(refined.data_pull)  # where the data alone would take it
         agreement = stability(predicted, T_data, p.agree_m, p.agree_deg)
         moved_mm = 1e3 * float(np.linalg.norm(T_data[:3, 3] - predicted[:3, 3]))

@@ -36,16 +36,30 @@ def weaker_iou(silhouettes: dict[str, NDArray[np.uint8]], evidence: dict[str, Ev
     return min(silhouette_iou(silhouettes[side], evidence[side]) for side in evidence)
 
 
+# Below this share of the body's extreme points in view (`RoiGeometry.in_view`) a pose gets no confidence;
+# with all of them in view, the in-view ramp is 1 (docs/decisions.md: "Confidence when the ends leave the image").
+IN_VIEW_LOW = 0.7
+
+
 def track_quality(cues: dict[str, float]) -> float:
     """A tracked frame's confidence in [0, 1] from its cues (`Tracker`'s `PoseEstimate.cues`): the silhouette
-    IoU's ramp times the refinement's stability, the share of the settling ramp done after a lock and the
-    decisiveness of the last comparison of hypotheses."""
-    return confidence_from_iou(cues["iou"]) * cues["stability"] * cues["settled"] * cues["decisiveness"]
+    IoU's ramp times the refinement's stability, the share of the settling ramp done after a lock, the
+    decisiveness of the last comparison of hypotheses and the ramp of how much of the body is in view.
+
+    The IoU judges only the part of the outline inside the image: a body whose ends lie outside fits
+    its visible part equally well anywhere along its axis, so its own fit cannot vouch for it."""
+    in_view = ramp(cues["in_view"], IN_VIEW_LOW, 1.0)
+    return confidence_from_iou(cues["iou"]) * cues["stability"] * cues["settled"] * cues["decisiveness"] * in_view
 
 
 def confidence_from_iou(iou: float, low: float = 0.6, high: float = 0.85) -> float:
     """Confidence in [0, 1]: 0 below IoU `low`, 1 above `high`, linear between."""
-    return float(np.clip((iou - low) / (high - low), 0.0, 1.0))
+    return ramp(iou, low, high)
+
+
+def ramp(value: float, low: float, high: float) -> float:
+    """0 below `low`, 1 above `high`, linear between."""
+    return float(np.clip((value - low) / (high - low), 0.0, 1.0))
 
 
 def stability(T_predicted: NDArray[np.float64], T_refined: NDArray[np.float64],

@@ -69,6 +69,19 @@ class RoiGeometry:
             return 0, 0, w, h
         return int(x0), int(y0), int(x1), int(y1)
 
+    def in_view(self, T_rect_obj: NDArray[np.float64]) -> float:
+        """The share of the body's hull vertices (its extreme points: where its ends are) that project inside the
+        image, in front of the camera, in the camera that sees fewer of them."""
+        X = self.body.hull_vertices @ T_rect_obj[:3, :3].T + T_rect_obj[:3, 3]
+        front = X[:, 2] > NEAR_PLANE_M
+        w, h = self.size
+        shares = []
+        for P in self.projections.values():
+            uv = projection(P, X[front])
+            inside = (uv[:, 0] >= 0) & (uv[:, 0] < w) & (uv[:, 1] >= 0) & (uv[:, 1] < h)
+            shares.append(np.count_nonzero(inside) / len(X))
+        return float(min(shares))
+
     def depth_span(self, T_rect_obj: NDArray[np.float64]) -> tuple[float, float]:
         """The nearest and farthest depth the body can have around this pose (its own span plus a margin)."""
         z = (self.body.hull_vertices @ T_rect_obj[:3, :3].T + T_rect_obj[:3, 3])[:, 2]

@@ -297,7 +297,8 @@ class Tracker:
             self._remember_orientation(refined, detected=fallback is None)
             # A pose that barely beat a distinct rival is unsure however well it fits (`hypotheses.py`).
             cues = {"iou": iou, "stability": steady, "settled": self._settled / self.config.settle_frames,
-                    "decisiveness": self._decisiveness, "depth_m": float(refined.T_rect_obj[2, 3])}  # fmt: skip
+                    "decisiveness": self._decisiveness, "in_view": self.geometry.in_view(refined.T_rect_obj),
+                    "depth_m": float(refined.T_rect_obj[2, 3])}  # fmt: skip
             return self._estimate("tracking", track_quality(cues), timings, cues=cues)
         self._rejections += 1
         if fallback is not None:

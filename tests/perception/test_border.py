@@ -17,8 +17,9 @@ from maris_vision.perception.evidence import EvidenceImage, SegnetEvidence
 from maris_vision.perception.modalities.base import Iteration, Measurements
 from maris_vision.perception.modalities.region import region_modalities
 from maris_vision.perception.optimizer import Optimizer
-from maris_vision.perception.quality import covariance_cam
+from maris_vision.perception.quality import IN_VIEW_LOW, covariance_cam, track_quality
 from maris_vision.perception.rectify import Rectifier
+from maris_vision.perception.roi import RoiGeometry
 from maris_vision.render.placement import ObjectPlacement
 from maris_vision.render.stereo import StereoRenderer
 from maris_vision.render.water import load_water_class
@@ -89,3 +90,18 @@ def test_the_position_along_the_axis_is_reported_unknown_with_both_ends_off_the_
     axis = T_true[:3, :3] @ body.symmetry_axes[0]
     cov = covariance_cam(refined.equations.H, T_true[:3, :3], 1.0, body.symmetry_axes)
     assert np.sqrt(axis @ cov[:3, :3] @ axis) > 0.5
+
+
+def test_a_pose_with_its_ends_off_the_image_cannot_be_confident(cut_pipe):
+    """The true pose, both ends off the left image, fits its visible part perfectly and still gets no confidence from it
+    (`quality.track_quality`); the same pipe farther away, both ends in view in both cameras, would."""
+    rig, T_true, _ = cut_pipe
+    body = Body(load_object("pipe_orange"))
+    geometry = RoiGeometry(body, {"left": rig.P1, "right": rig.P2}, rig.size, growth=0.15, pad_px=8)
+    perfect = {"iou": 1.0, "stability": 1.0, "settled": 1.0, "decisiveness": 1.0, "depth_m": 0.7}
+    cut = geometry.in_view(T_true)
+    assert cut < IN_VIEW_LOW and track_quality(perfect | {"in_view": cut}) == 0.0
+    farther = make_T(T_true[:3, :3], T_true[:3, 3] + [0.0, 0.0, 0.6])
+    ends = projection(rig.P1, np.array([farther[:3, :3] @ [0.0, 0.0, s] + farther[:3, 3] for s in (-0.5, 0.5)]))
+    assert np.all((ends[:, 0] > 0) & (ends[:, 0] < rig.size[0]))
+    assert geometry.in_view(farther) == 1.0
