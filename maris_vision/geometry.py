@@ -104,6 +104,17 @@ def rotation_about_axis(axis: ArrayLike, angle: float) -> NDArray[np.float64]:
     return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * (K @ K)
 
 
+def spread_rotations(n: int) -> NDArray[np.float64]:
+    """`n` rotations (n, 3, 3) spread evenly over all orientations: Alexa's super-Fibonacci spiral on the unit
+    quaternions (CVPR 2022), deterministic, with no cluster and no gap at any n."""
+    phi, psi = np.sqrt(2.0), 1.533751168755204288118041  # the spiral's two irrational turn rates
+    s = np.arange(n) + 0.5
+    r, R = np.sqrt(s / n), np.sqrt(1.0 - s / n)
+    a, b = 2 * np.pi * s / phi, 2 * np.pi * s / psi
+    quaternions = np.stack([r * np.sin(a), r * np.cos(a), R * np.sin(b), R * np.cos(b)], axis=1)
+    return np.array([matrix_from_quat_xyzw(q) for q in quaternions]).reshape(n, 3, 3)
+
+
 def perturbed_pose(T: ArrayLike, d: ArrayLike) -> NDArray[np.float64]:
     """T with d[:3] added to its position and its rotation turned by the rotation vector d[3:] in its own frame (pose noise)."""
     T, d = np.asarray(T, dtype=float), np.asarray(d, dtype=float).reshape(6)

@@ -27,7 +27,7 @@ from maris_vision.datasets.calibration import reliability
 from maris_vision.datasets.records import FrameRecord
 from maris_vision.perception.quality import track_quality
 
-CUES = ("iou", "stability", "settled", "decisiveness", "in_view", "depth_m")  # the tracker's names (`Tracker._judge`)
+CUES = ("iou", "stability", "settled", "decisiveness", "in_view", "position_sigma_m", "depth_m")  # the tracker's names (`Tracker._judge`)
 RIDGE = 1e-3  # per frame, on the weights (not the bias)
 
 

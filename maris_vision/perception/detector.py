@@ -27,6 +27,7 @@ evidence.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterator
 from dataclasses import dataclass
 
@@ -34,7 +35,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from maris_vision.geometry import make_T, rotation_about_axis
+from maris_vision.geometry import make_T, rotation_about_axis, spread_rotations
 from maris_vision.perception.body import Body
 from maris_vision.perception.evidence import CoreEvidence, Evidence, EvidenceImage, raise_level
 from maris_vision.perception.hypotheses import Hypothesis, PoseDistance, decisiveness, ranked
@@ -56,6 +57,10 @@ class DetectorParams:
     min_area_px: int = 120
     tilts_deg: tuple[float, ...] = (-60.0, -40.0, -20.0, 0.0, 20.0, 40.0, 60.0)
     rolls: int = 8  # rolls about the long axis tried for a body that is not symmetric about it
+    # Starts spread evenly over all orientations, added for a body not symmetric about its long axis: a compact,
+    # irregular body's long axis need not project along its blob's direction, and the grid about that direction
+    # then holds no start near its pose (docs/decisions.md: "Starts over all orientations").
+    spread_starts: int = 0
     # The starts (signs x tilts x rolls) are scored as drawn, and only the `coarse_keep` best are refined
     # briefly, on the outline alone, with fewer contour points than a full refinement: a denser grid, drawn,
     # finds more poses than a sparse one refined throughout, and costs less (docs/decisions.md: "Detection grid").
@@ -266,7 +271,8 @@ class Detector:
         return iou * min(1.0, agreement / self.params.agreement_full)
 
     def _orientations(self, ray: NDArray[np.float64], image_direction: NDArray[np.float64]) -> list[NDArray[np.float64]]:
-        """Rotations that lay the model's long axis along the blob's image direction, per sign, tilt and roll."""
+        """Rotations that lay the model's long axis along the blob's image direction, per sign, tilt and roll; then the
+        spread starts, if any."""
         lifted = np.array([image_direction[0], image_direction[1], 0.0])
         axis_cam = lifted - (lifted @ ray) * ray
         axis_cam /= np.linalg.norm(axis_cam)
@@ -278,7 +284,12 @@ class Detector:
                 long_cam = rotation_about_axis(side_cam, tilt) @ (sign * axis_cam)
                 for roll in rolls:
                     rotations.append(rotation_about_axis(long_cam, roll) @ _align(self._long_axis, self._second_axis, long_cam, -ray))
+        if not self._symmetric_about_long:
+            rotations += list(_spread_rotations(self.params.spread_starts))
         return rotations
+
+
+_spread_rotations = functools.cache(spread_rotations)  # the same few settings on every detection
 
 
 def _align(a_obj: NDArray, b_obj: NDArray, a_cam: NDArray, b_hint: NDArray) -> NDArray[np.float64]:

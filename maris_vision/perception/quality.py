@@ -36,9 +36,12 @@ def weaker_iou(silhouettes: dict[str, NDArray[np.uint8]], evidence: dict[str, Ev
     return min(silhouette_iou(silhouettes[side], evidence[side]) for side in evidence)
 
 
-# Below this share of the body's extreme points in view (`RoiGeometry.in_view`) a pose gets no confidence;
-# with all of them in view, the in-view ramp is 1 (docs/decisions.md: "Confidence when the ends leave the image").
+# Below this share of the body's extreme points in view (`RoiGeometry.in_view`) a pose gets no confidence,
+# unless what is in view pins its position: the largest standard deviation of the position (`position_sigma`)
+# is at most the first bound (fully), or below the second, beyond which it is as unknown as a wrong pose's is off
+# (docs/decisions.md: "Confidence when the ends leave the image").
 IN_VIEW_LOW = 0.7
+POSITION_SIGMA_M = (0.01, 0.05)
 
 
 def track_quality(cues: dict[str, float]) -> float:
@@ -48,7 +51,7 @@ def track_quality(cues: dict[str, float]) -> float:
 
     The IoU judges only the part of the outline inside the image: a body whose ends lie outside fits
     its visible part equally well anywhere along its axis, so its own fit cannot vouch for it."""
-    in_view = ramp(cues["in_view"], IN_VIEW_LOW, 1.0)
+    in_view = max(ramp(cues["in_view"], IN_VIEW_LOW, 1.0), ramp(-cues["position_sigma_m"], -POSITION_SIGMA_M[1], -POSITION_SIGMA_M[0]))
     return confidence_from_iou(cues["iou"]) * cues["stability"] * cues["settled"] * cues["decisiveness"] * in_view
 
 
@@ -74,6 +77,11 @@ def stability(T_predicted: NDArray[np.float64], T_refined: NDArray[np.float64],
     turned = float(np.degrees(rotation_angle(T_predicted[:3, :3].T @ T_refined[:3, :3])))
     scores = [1.0 - (value - lo) / (hi - lo) for value, (lo, hi) in ((moved, translation_m), (turned, rotation_deg))]
     return float(np.clip(min(scores), 0.0, 1.0))
+
+
+def position_sigma(covariance: NDArray[np.float64]) -> float:
+    """The position's standard deviation (m) along its least constrained direction, from a 6x6 `covariance_cam`."""
+    return float(np.sqrt(np.max(np.linalg.eigvalsh(covariance[:3, :3]))))
 
 
 def spin_free(symmetry_axes: list[NDArray[np.float64]]) -> NDArray[np.float64]:

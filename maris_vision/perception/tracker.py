@@ -49,7 +49,7 @@ from maris_vision.perception.modalities.region import region_modalities
 from maris_vision.perception.optimizer import Optimizer, OptimizerParams, Refinement
 from maris_vision.perception.orientation_memory import OrientationMemory, OrientationMemoryParams
 from maris_vision.perception.preprocess import Preprocessor
-from maris_vision.perception.quality import covariance_cam, stability, track_quality, weaker_iou
+from maris_vision.perception.quality import covariance_cam, position_sigma, stability, track_quality, weaker_iou
 from maris_vision.perception.recheck import Recheck, RecheckParams
 from maris_vision.perception.rectify import Rectifier
 from maris_vision.perception.roi import RoiGeometry
@@ -298,7 +298,7 @@ class Tracker:
             # A pose that barely beat a distinct rival is unsure however well it fits (`hypotheses.py`).
             cues = {"iou": iou, "stability": steady, "settled": self._settled / self.config.settle_frames,
                     "decisiveness": self._decisiveness, "in_view": self.geometry.in_view(refined.T_rect_obj),
-                    "depth_m": float(refined.T_rect_obj[2, 3])}  # fmt: skip
+                    "position_sigma_m": position_sigma(self._covariance), "depth_m": float(refined.T_rect_obj[2, 3])}  # fmt: skip
             return self._estimate("tracking", track_quality(cues), timings, cues=cues)
         self._rejections += 1
         if fallback is not None:

@@ -98,7 +98,7 @@ def test_a_pose_with_its_ends_off_the_image_cannot_be_confident(cut_pipe):
     rig, T_true, _ = cut_pipe
     body = Body(load_object("pipe_orange"))
     geometry = RoiGeometry(body, {"left": rig.P1, "right": rig.P2}, rig.size, growth=0.15, pad_px=8)
-    perfect = {"iou": 1.0, "stability": 1.0, "settled": 1.0, "decisiveness": 1.0, "depth_m": 0.7}
+    perfect = {"iou": 1.0, "stability": 1.0, "settled": 1.0, "decisiveness": 1.0, "position_sigma_m": 1.0, "depth_m": 0.7}
     cut = geometry.in_view(T_true)
     assert cut < IN_VIEW_LOW and track_quality(perfect | {"in_view": cut}) == 0.0
     farther = make_T(T_true[:3, :3], T_true[:3, 3] + [0.0, 0.0, 0.6])
