@@ -60,7 +60,7 @@ class DetectorParams:
     # Starts spread evenly over all orientations, added for a body not symmetric about its long axis: a compact,
     # irregular body's long axis need not project along its blob's direction, and the grid about that direction
     # then holds no start near its pose (docs/decisions.md: "Starts over all orientations").
-    spread_starts: int = 0
+    spread_starts: int = 200
     # The starts (signs x tilts x rolls) are scored as drawn, and only the `coarse_keep` best are refined
     # briefly, on the outline alone, with fewer contour points than a full refinement: a denser grid, drawn,
     # finds more poses than a sparse one refined throughout, and costs less (docs/decisions.md: "Detection grid").
