@@ -2,9 +2,11 @@
 
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from maris_vision.geometry import make_T, rotation_about_axis
 from maris_vision.objects.model import load_object
+from maris_vision.objects.procedural.registry import procedural_name
 from maris_vision.paths import DEFAULT_RIG
 from maris_vision.perception.body import Body
 from maris_vision.perception.detector import Detector, DetectorParams, blob_disparity, largest_blob, overlapping_blob
@@ -250,3 +252,30 @@ def test_the_closer_look_keeps_to_the_region_of_the_first_blob():
     empty = np.zeros_like(mask)
     empty[:10, :10] = True
     assert overlapping_blob(empty, first, 10) is None  # nothing shares a pixel with it
+
+
+def test_the_starts_come_near_every_orientation_of_a_compact_irregular_body():
+    """A rock's longest axis need not project along its blob's direction, so the grid about that direction alone leaves
+    orientations far from every start; with the spread starts each has one within 40 deg. The rock lies 1 m ahead at each
+    of 200 orientations, its blob the silhouette drawn there (this rock is one the grid alone misses by up to 77 deg)."""
+    body = Body(load_object(procedural_name("rock", 5)))
+    optimizer = Optimizer(body, PROJECTIONS, RIG.size, region_modalities(PROJECTIONS, RIG.size))
+    P = RIG.P1
+    blobs = []
+    for R in Rotation.random(200, random_state=5).as_matrix():
+        silhouette = body.silhouette(make_T(R, np.array([0.0, 0.0, 1.0]) - R @ body.centre), P, RIG.size)
+        blob = largest_blob(silhouette > 0, 1)
+        ray = np.array([(blob.centroid[0] - P[0, 2]) / P[0, 0], (blob.centroid[1] - P[1, 2]) / P[1, 1], 1.0])
+        blobs.append((R, ray / np.linalg.norm(ray), blob.direction))
+
+    def farthest_deg(params: DetectorParams) -> float:
+        detector = Detector(body, optimizer, None, None, params)
+        worst = 0.0
+        for R, ray, direction in blobs:
+            starts = np.stack(detector._orientations(ray, direction))
+            cosine = (np.einsum("ij,kij->k", R, starts).max() - 1.0) / 2.0  # of the angle to the nearest start
+            worst = max(worst, float(np.degrees(np.arccos(np.clip(cosine, -1.0, 1.0)))))
+        return worst
+
+    assert farthest_deg(DetectorParams(spread_starts=0)) > 60.0
+    assert farthest_deg(DetectorParams()) < 40.0
