@@ -41,7 +41,11 @@ def load(dirs: list[Path]) -> list[FrameRecord]:
     records = []
     for d in dirs:
         for path in sorted(d.rglob("frames.json")):
-            records += [FrameRecord.from_json(row) for row in json.loads(path.read_text())]
+            rows = [FrameRecord.from_json(row) for row in json.loads(path.read_text())]
+            missing = sorted({name for r in rows if r.cues for name in CUES if name not in r.cues})
+            if missing:
+                raise SystemExit(f"{path}: its frames were recorded without the cues {', '.join(missing)} (an older tracker); evaluate again")
+            records += rows
     return records
 
 

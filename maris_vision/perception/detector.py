@@ -61,7 +61,7 @@ class DetectorParams:
     # irregular body's long axis need not project along its blob's direction, and the grid about that direction
     # then holds no start near its pose (docs/decisions.md: "Starts over all orientations").
     spread_starts: int = 200
-    # The starts (signs x tilts x rolls) are scored as drawn, and only the `coarse_keep` best are refined
+    # The starts (the grid of signs x tilts x rolls and the spread starts) are scored as drawn, and only the `coarse_keep` best are refined
     # briefly, on the outline alone, with fewer contour points than a full refinement: a denser grid, drawn,
     # finds more poses than a sparse one refined throughout, and costs less (docs/decisions.md: "Detection grid").
     coarse_keep: int = 20
@@ -289,7 +289,12 @@ class Detector:
         return rotations
 
 
-_spread_rotations = functools.cache(spread_rotations)  # the same few settings on every detection
+@functools.cache
+def _spread_rotations(n: int) -> NDArray[np.float64]:
+    """`geometry.spread_rotations(n)`, computed once per setting and shared by every detection: read-only."""
+    rotations = spread_rotations(n)
+    rotations.setflags(write=False)
+    return rotations
 
 
 def _align(a_obj: NDArray, b_obj: NDArray, a_cam: NDArray, b_hint: NDArray) -> NDArray[np.float64]:

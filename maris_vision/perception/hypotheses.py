@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 from maris_vision.objects.model import symmetry_transforms
 from maris_vision.perception.body import Body
 from maris_vision.perception.optimizer import Refinement
+from maris_vision.perception.quality import ramp
 
 
 @dataclass(frozen=True)
@@ -59,4 +60,4 @@ def decisiveness(best: float, rival: float | None, tie_margin: float) -> float:
     """In [0, 1]: how clearly the best score beats its best distinct rival's; 0 on a tie, 1 from `tie_margin` up (or without a rival)."""
     if rival is None:
         return 1.0
-    return float(np.clip((best - rival) / tie_margin, 0.0, 1.0))
+    return ramp(best - rival, 0.0, tie_margin)

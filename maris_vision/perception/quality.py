@@ -37,9 +37,9 @@ def weaker_iou(silhouettes: dict[str, NDArray[np.uint8]], evidence: dict[str, Ev
 
 
 # Below this share of the body's extreme points in view (`RoiGeometry.in_view`) a pose gets no confidence,
-# unless what is in view pins its position: the largest standard deviation of the position (`position_sigma`)
-# is at most the first bound (fully), or below the second, beyond which it is as unknown as a wrong pose's is off
-# (docs/decisions.md: "Confidence when the ends leave the image").
+# unless what is in view pins its position: the in-view factor is lifted to 1 while the position's largest
+# standard deviation (`position_sigma`) is at most the first bound, falling to 0 at the second, the error
+# beyond which a pose counts as wrong (docs/decisions.md: "Confidence when the ends leave the image").
 IN_VIEW_LOW = 0.7
 POSITION_SIGMA_M = (0.01, 0.05)
 
@@ -47,11 +47,14 @@ POSITION_SIGMA_M = (0.01, 0.05)
 def track_quality(cues: dict[str, float]) -> float:
     """A tracked frame's confidence in [0, 1] from its cues (`Tracker`'s `PoseEstimate.cues`): the silhouette
     IoU's ramp times the refinement's stability, the share of the settling ramp done after a lock, the
-    decisiveness of the last comparison of hypotheses and the ramp of how much of the body is in view.
+    decisiveness of the last comparison of hypotheses and the ramp of how much of the body is in view, which
+    a position the covariance pins lifts.
 
     The IoU judges only the part of the outline inside the image: a body whose ends lie outside fits
-    its visible part equally well anywhere along its axis, so its own fit cannot vouch for it."""
-    in_view = max(ramp(cues["in_view"], IN_VIEW_LOW, 1.0), ramp(-cues["position_sigma_m"], -POSITION_SIGMA_M[1], -POSITION_SIGMA_M[0]))
+    its visible part equally well anywhere along its axis, so its own fit cannot vouch for it, unless
+    what is in view (an end, a corner) holds the position."""
+    pinned = 1.0 - ramp(cues["position_sigma_m"], *POSITION_SIGMA_M)
+    in_view = max(ramp(cues["in_view"], IN_VIEW_LOW, 1.0), pinned)
     return confidence_from_iou(cues["iou"]) * cues["stability"] * cues["settled"] * cues["decisiveness"] * in_view
 
 
@@ -75,8 +78,7 @@ def stability(T_predicted: NDArray[np.float64], T_refined: NDArray[np.float64],
     """
     moved = float(np.linalg.norm(T_refined[:3, 3] - T_predicted[:3, 3]))
     turned = float(np.degrees(rotation_angle(T_predicted[:3, :3].T @ T_refined[:3, :3])))
-    scores = [1.0 - (value - lo) / (hi - lo) for value, (lo, hi) in ((moved, translation_m), (turned, rotation_deg))]
-    return float(np.clip(min(scores), 0.0, 1.0))
+    return min(1.0 - ramp(moved, *translation_m), 1.0 - ramp(turned, *rotation_deg))
 
 
 def position_sigma(covariance: NDArray[np.float64]) -> float:
