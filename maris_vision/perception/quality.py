@@ -36,25 +36,20 @@ def weaker_iou(silhouettes: dict[str, NDArray[np.uint8]], evidence: dict[str, Ev
     return min(silhouette_iou(silhouettes[side], evidence[side]) for side in evidence)
 
 
-# Below this share of the body's extreme points in view (`RoiGeometry.in_view`) a pose gets no confidence,
-# unless what is in view pins its position: the in-view factor is lifted to 1 while the position's largest
-# standard deviation (`position_sigma`) is at most the first bound, falling to 0 at the second, the error
-# beyond which a pose counts as wrong (docs/decisions.md: "Confidence when the ends leave the image").
+# Below this share of the body's extreme points in view (`RoiGeometry.in_view`) a pose gets no confidence; with
+# all of them in view, the in-view ramp is 1 (docs/decisions.md: "Confidence when the ends leave the image").
 IN_VIEW_LOW = 0.7
-POSITION_SIGMA_M = (0.01, 0.05)
 
 
 def track_quality(cues: dict[str, float]) -> float:
     """A tracked frame's confidence in [0, 1] from its cues (`Tracker`'s `PoseEstimate.cues`): the silhouette
     IoU's ramp times the refinement's stability, the share of the settling ramp done after a lock, the
-    decisiveness of the last comparison of hypotheses and the ramp of how much of the body is in view, which
-    a position the covariance pins lifts.
+    decisiveness of the last comparison of hypotheses and the ramp of how much of the body is in view.
 
     The IoU judges only the part of the outline inside the image: a body whose ends lie outside fits
-    its visible part equally well anywhere along its axis, so its own fit cannot vouch for it, unless
-    what is in view (an end, a corner) holds the position."""
-    pinned = 1.0 - ramp(cues["position_sigma_m"], *POSITION_SIGMA_M)
-    in_view = max(ramp(cues["in_view"], IN_VIEW_LOW, 1.0), pinned)
+    its visible part equally well anywhere along its axis, so its own fit cannot vouch for it. (Nor can
+    its covariance: an end the lines see but misread pins it as firmly as a right one.)"""
+    in_view = ramp(cues["in_view"], IN_VIEW_LOW, 1.0)
     return confidence_from_iou(cues["iou"]) * cues["stability"] * cues["settled"] * cues["decisiveness"] * in_view
 
 

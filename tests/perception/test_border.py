@@ -17,7 +17,7 @@ from maris_vision.perception.evidence import EvidenceImage, SegnetEvidence
 from maris_vision.perception.modalities.base import Iteration, Measurements
 from maris_vision.perception.modalities.region import region_modalities
 from maris_vision.perception.optimizer import Optimizer
-from maris_vision.perception.quality import IN_VIEW_LOW, POSITION_SIGMA_M, covariance_cam, position_sigma, track_quality
+from maris_vision.perception.quality import IN_VIEW_LOW, covariance_cam, position_sigma, track_quality
 from maris_vision.perception.rectify import Rectifier
 from maris_vision.perception.roi import RoiGeometry
 from maris_vision.render.placement import ObjectPlacement
@@ -94,8 +94,8 @@ def test_the_position_along_the_axis_is_reported_unknown_with_both_ends_off_the_
 
 def test_a_pose_with_its_ends_off_the_image_cannot_be_confident(cut_pipe):
     """Refined from the true pose, both ends off the left image, the pipe fits its visible part well and still gets no
-    confidence from it (`quality.track_quality`): nothing in view pins its position along the axis. The same pipe farther
-    away, both ends in view in both cameras, would."""
+    confidence from it (`quality.track_quality`), and the covariance leaves its position along the axis unknown (more than
+    5 cm). The same pipe farther away, both ends in view in both cameras, would be confident."""
     rig, T_true, evidence = cut_pipe
     body = Body(load_object("pipe_orange"))
     projections = {"left": rig.P1, "right": rig.P2}
@@ -104,19 +104,10 @@ def test_a_pose_with_its_ends_off_the_image_cannot_be_confident(cut_pipe):
     geometry = RoiGeometry(body, projections, rig.size, growth=0.15, pad_px=8)
     perfect = {"iou": 1.0, "stability": 1.0, "settled": 1.0, "decisiveness": 1.0, "depth_m": 0.7}
     cut = geometry.in_view(refined.T_rect_obj)
-    assert cut < IN_VIEW_LOW and sigma > POSITION_SIGMA_M[1]
+    assert cut < IN_VIEW_LOW and sigma > 0.05
     assert track_quality(perfect | {"in_view": cut, "position_sigma_m": sigma}) == 0.0
     farther = make_T(T_true[:3, :3], T_true[:3, 3] + [0.0, 0.0, 0.6])
     ends = projection(rig.P1, np.array([farther[:3, :3] @ [0.0, 0.0, s] + farther[:3, 3] for s in (-0.5, 0.5)]))
     assert np.all((ends[:, 0] > 0) & (ends[:, 0] < rig.size[0]))
     assert geometry.in_view(farther) == 1.0
 
-
-def test_a_position_the_covariance_pins_keeps_its_confidence_with_the_ends_off_the_image():
-    """An end or a corner in view can hold the position although the rest is outside: the in-view factor is lifted in full
-    up to the first bound of the position's largest standard deviation, and not at all from the second."""
-    cues = {"iou": 1.0, "stability": 1.0, "settled": 1.0, "decisiveness": 1.0, "depth_m": 0.7, "in_view": 0.0}
-    low, high = POSITION_SIGMA_M
-    assert track_quality(cues | {"position_sigma_m": low}) == 1.0
-    assert track_quality(cues | {"position_sigma_m": 0.5 * (low + high)}) == pytest.approx(0.5)
-    assert track_quality(cues | {"position_sigma_m": high}) == 0.0

@@ -89,7 +89,10 @@ def test_vision_through_the_service_grasps_on_the_default_scene(tmp_path):
     finally:
         source.close()
     assert record.success, record.reason
-    assert record.vision_accepted > 0.5 * record.vision_frames
+    # Vision steers the approach; during the descent the pipe's ends leave the images and the tracker says it is unsure.
+    approach = [v for v in series.vision if v["action"] == "approach"]
+    assert sum(v["confidence"] >= CONFIDENT for v in approach) > 0.5 * len(approach)
+    assert record.vision_accepted > 0.3 * record.vision_frames
     assert record.joint_limit_violations == 0 and record.seabed_collisions == 0 and record.max_roll_pitch_approach_deg < 5.0
     # Lift and hold: the hand holds the pipe, and every pose a client would act on is where the pipe really is.
     in_hand = [v for v in series.vision if v["action"] in IN_HAND_ACTIONS]
