@@ -12,6 +12,7 @@ from collections.abc import Iterable
 import numpy as np
 from numpy.typing import NDArray
 
+from maris_vision.geometry import transform_points
 from maris_vision.perception.body import Body, projection
 
 Roi = tuple[int, int, int, int]  # x0, y0, x1, y1 (exclusive)
@@ -49,9 +50,9 @@ class RoiGeometry:
 
     def roi(self, T_rect_obj: NDArray[np.float64], P: NDArray[np.float64]) -> Roi:
         """The projected bounding box of the model's vertices, grown, clipped to the image (the whole image if degenerate)."""
-        X = self.body.hull_vertices @ T_rect_obj[:3, :3].T + T_rect_obj[:3, 3]
+        X = transform_points(T_rect_obj, self.body.hull_vertices)
         if np.any(X[:, 2] <= NEAR_PLANE_M):  # the body reaches the camera plane: its box is that of the vertices in front
-            X = self.body.vertices @ T_rect_obj[:3, :3].T + T_rect_obj[:3, 3]
+            X = transform_points(T_rect_obj, self.body.vertices)
             X = X[X[:, 2] > NEAR_PLANE_M]
         w, h = self.size
         if len(X) == 0:
@@ -72,7 +73,7 @@ class RoiGeometry:
     def in_view(self, T_rect_obj: NDArray[np.float64]) -> float:
         """The share of the body's hull vertices (its extreme points: where its ends are) that project inside the
         image, in front of the camera, in the camera that sees fewer of them."""
-        X = self.body.hull_vertices @ T_rect_obj[:3, :3].T + T_rect_obj[:3, 3]
+        X = transform_points(T_rect_obj, self.body.hull_vertices)
         front = X[:, 2] > NEAR_PLANE_M
         w, h = self.size
         shares = []
@@ -84,7 +85,7 @@ class RoiGeometry:
 
     def depth_span(self, T_rect_obj: NDArray[np.float64]) -> tuple[float, float]:
         """The nearest and farthest depth the body can have around this pose (its own span plus a margin)."""
-        z = (self.body.hull_vertices @ T_rect_obj[:3, :3].T + T_rect_obj[:3, 3])[:, 2]
+        z = transform_points(T_rect_obj, self.body.hull_vertices)[:, 2]
         margin = 0.1 + 0.05 * float(np.max(z))
         return max(float(np.min(z)) - margin, 0.1), float(np.max(z)) + margin
 
