@@ -73,11 +73,12 @@ def run(matrix: Path, params: DetectorParams, baseline: DetectorParams | None) -
                 row = {"cell": cell, "scene": scene, "im_id": sample.im_id}
                 for name, tracker in trackers.items():
                     estimate, ms = _detect(tracker, frame)
-                    ok = False
+                    ok, rotation_deg, translation_m = False, None, None
                     if estimate.state == "tracking" and estimate.T_cam_left_obj is not None:
                         rotation_deg, translation_m = pose_error(estimate.T_cam_left_obj, sample.gt["left"][0].T_cam_obj, symmetry)
                         ok = rotation_deg <= RBOT_R_DEG and translation_m <= RBOT_T_M
-                    row[name] = {"ok": ok, "accepted": estimate.state == "tracking", "ms": ms}
+                    row[name] = {"ok": ok, "accepted": estimate.state == "tracking", "ms": ms, "rotation_deg": rotation_deg,
+                                 "translation_m": translation_m, "object": model.name}  # fmt: skip
                 rows.append(row)
         print(f"{cell}: {len(rows)} frames so far", flush=True)
     return rows
@@ -93,7 +94,25 @@ def summary(rows: list[dict], name: str) -> str:
     for group, oks in groups.items():
         parts.append(f"{group} {Proportion.of(sum(oks), len(oks)).text()} of {len(oks)}")
     accepted = np.mean([row[name]["accepted"] for row in rows])
-    return f"{name}: within 5 cm / 5 deg: " + "; ".join(parts) + f"; accepted {100 * accepted:.1f} %"
+    return f"{name}: within 5 cm / 5 deg: " + "; ".join(parts) + f"; accepted {100 * accepted:.1f} %\n  misses: " + misses(rows, name)
+
+
+def misses(rows: list[dict], name: str) -> str:
+    """What went wrong in the frames a setting missed: not accepted, off by more than 5 cm, turned more than 45 deg, 5-45 deg."""
+    kinds = {"not accepted": 0, "off > 5 cm": 0, "turned > 45 deg": 0, "turned 5-45 deg": 0}
+    for row in rows:
+        result = row[name]
+        if result["ok"]:
+            continue
+        if not result["accepted"]:
+            kinds["not accepted"] += 1
+        elif result["translation_m"] > RBOT_T_M:
+            kinds["off > 5 cm"] += 1
+        elif result["rotation_deg"] > 45.0:
+            kinds["turned > 45 deg"] += 1
+        else:
+            kinds["turned 5-45 deg"] += 1
+    return ", ".join(f"{kind} {count}" for kind, count in kinds.items())
 
 
 def main() -> None:

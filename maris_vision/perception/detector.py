@@ -45,6 +45,7 @@ from maris_vision.perception.optimizer import Optimizer, Refinement, Schedule
 from maris_vision.perception.quality import weaker_iou
 from maris_vision.perception.roi import clip_roi
 from maris_vision.perception.roi_stereo import DisparityImage
+from maris_vision.perception.shading import Shading
 from maris_vision.perception.view import FrameView
 
 MIN_CLOSER_SIDE_PX = 16  # a closer look's region narrower or lower than this (cut by the border) is not looked at
@@ -87,6 +88,9 @@ class DetectorParams:
     keep: int = 3
     distinct_share: float = 0.1
     tie_margin: float = 0.05
+    # Hypotheses compared with each other lose this much score per unit of shading fit they explain less than the
+    # best-shaded one (`shading.py`; docs/decisions.md: "Shading tells twins apart"). 0: shading not used.
+    shading_weight: float = 0.1
 
 
 @dataclass(frozen=True)
@@ -125,6 +129,7 @@ class Detector:
                  params: DetectorParams = DetectorParams()):  # fmt: skip
         """`depth`: the depth modality whose stereo agreement scores hypotheses (None: the outline alone)."""
         self.body, self.optimizer, self.evidence, self.depth, self.params = body, optimizer, evidence, depth, params
+        self.shading = Shading(body, optimizer.projections)
         vertices = body.vertices - body.centre
         _, _, axes = np.linalg.svd(vertices - vertices.mean(axis=0), full_matrices=False)
         self._long_axis, self._second_axis = axes[0], axes[1]
@@ -232,13 +237,25 @@ class Detector:
         if not coarse:
             return []
         disparity = None if self.depth is None else view.disparity_of_poses([r.T_rect_obj for r in coarse], evidence)
-        scored = [Hypothesis(r, self._score(r.T_rect_obj, r.silhouettes, evidence, disparity)) for r in coarse]
+        scored = self._shaded([Hypothesis(r, self._score(r.T_rect_obj, r.silhouettes, evidence, disparity)) for r in coarse], view)
         measurements = Measurements(evidence, disparity)
         refined = []
         for h in ranked(scored, self.params.keep, self.distinct):
             r = self.optimizer.refine(h.refinement.T_rect_obj, measurements)
             refined.append(Hypothesis(r, self.score(r.T_rect_obj, evidence, disparity)))
-        return ranked(refined, self.params.keep, self.distinct)
+        return ranked(self._shaded(refined, view), self.params.keep, self.distinct)
+
+    def shaded(self, poses: list[NDArray[np.float64]], scores: NDArray[np.float64], view: FrameView) -> NDArray[np.float64]:
+        """The scores of poses compared with each other, each lowered by `shading_weight` times how much less of the
+        shading it explains than the best-shaded pose among them."""
+        if self.params.shading_weight == 0.0 or len(poses) < 2:
+            return np.asarray(scores, float)
+        explained = np.array([self.shading.explained(T, view) for T in poses])
+        return np.asarray(scores, float) - self.params.shading_weight * (explained.max() - explained)
+
+    def _shaded(self, hypotheses: list[Hypothesis], view: FrameView) -> list[Hypothesis]:
+        scores = self.shaded([h.refinement.T_rect_obj for h in hypotheses], np.array([h.score for h in hypotheses]), view)
+        return [Hypothesis(h.refinement, float(score)) for h, score in zip(hypotheses, scores)]
 
     def score(self, T_rect_obj: NDArray[np.float64], evidence: dict[str, EvidenceImage], disparity: DisparityImage | None) -> float:
         """A pose's detection score in this evidence and stereo: the measure hypotheses compete by, its outline drawn at the pose."""

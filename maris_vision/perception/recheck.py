@@ -82,6 +82,7 @@ class Recheck:
             shared = view.evidence(rois, provider)
             disparity = view.disparity_of_poses(poses, shared)
             scores = np.minimum(scores, [self.detector.score(T, shared, disparity) for T in poses])
+        scores = self.detector.shaded(poses, scores, view)
         kept, challenger = float(scores[0]), 1 + int(np.argmax(scores[1:]))
         detected = float(scores[challenger])
         replace = detected >= max(kept + self.params.margin, self.params.min_score) and self.detector.distinct(poses[0], poses[challenger])
