@@ -90,6 +90,8 @@ class Body:
         # lie on their convex hull: the ROI and the depth span need only its vertices (a fraction of a mesh's).
         self.hull_vertices = np.asarray(mesh.convex_hull.vertices, float)
         self.diameter_m = float(model.diameter_m)
+        # The body's principal axes (rows, longest first): the singular vectors of its vertices about their mean.
+        _, _, self.principal_axes = np.linalg.svd(self.vertices - self.vertices.mean(axis=0), full_matrices=False)
         self.symmetry_axes = [np.asarray(s.axis, float) / np.linalg.norm(s.axis) for s in model.symmetries_continuous]
 
     def outer_surface(self, tolerance_m: float = 0.001) -> NDArray[np.bool_]:

@@ -130,9 +130,7 @@ class Detector:
         """`depth`: the depth modality whose stereo agreement scores hypotheses (None: the outline alone)."""
         self.body, self.optimizer, self.evidence, self.depth, self.params = body, optimizer, evidence, depth, params
         self.shading = Shading(body, optimizer.projections)
-        vertices = body.vertices - body.centre
-        _, _, axes = np.linalg.svd(vertices - vertices.mean(axis=0), full_matrices=False)
-        self._long_axis, self._second_axis = axes[0], axes[1]
+        self._long_axis, self._second_axis = body.principal_axes[0], body.principal_axes[1]
         self._symmetric_about_long = any(abs(a @ self._long_axis) > 0.95 for a in body.symmetry_axes)
         self._distance = PoseDistance(body)
 
@@ -244,6 +242,17 @@ class Detector:
             r = self.optimizer.refine(h.refinement.T_rect_obj, measurements)
             refined.append(Hypothesis(r, self.score(r.T_rect_obj, evidence, disparity)))
         return ranked(self._shaded(refined, view), self.params.keep, self.distinct)
+
+    def compare(self, poses: list[NDArray[np.float64]], view: FrameView, providers: tuple[Evidence, ...]) -> NDArray[np.float64]:
+        """The scores of poses compared with each other: each scored in one evidence image and one stereo covering them
+        all, so that none gains from its own region of interest, on each of `providers` (the worse counting), then `shaded`."""
+        rois = view.geometry.covering(poses)
+        scores = np.full(len(poses), np.inf)
+        for provider in dict.fromkeys(providers):
+            shared = view.evidence(rois, provider)
+            disparity = view.disparity_of_poses(poses, shared)
+            scores = np.minimum(scores, [self.score(T, shared, disparity) for T in poses])
+        return self.shaded(poses, scores, view)
 
     def shaded(self, poses: list[NDArray[np.float64]], scores: NDArray[np.float64], view: FrameView) -> NDArray[np.float64]:
         """The scores of poses compared with each other, each lowered by `shading_weight` times how much less of the

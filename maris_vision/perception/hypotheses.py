@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from maris_vision.geometry import make_T, rotation_about_axis
 from maris_vision.objects.model import symmetry_transforms
 from maris_vision.perception.body import Body
 from maris_vision.perception.optimizer import Refinement
@@ -43,6 +44,18 @@ class PoseDistance:
         moved = T_a @ self._symmetries  # (K, 4, 4)
         at_a = np.einsum("kij,nj->kni", moved[:, :3, :3], self._points) + moved[:, None, :3, 3]
         return float(np.min(np.max(np.linalg.norm(at_a - at_b, axis=2), axis=1)))
+
+
+def half_turns(body: Body, T_rect_obj: NDArray[np.float64]) -> list[NDArray[np.float64]]:
+    """The pose turned a half turn about each of the body's principal axes through its centre: the twins an outline
+    fits nearly as well (end over end, upside down, both)."""
+    R, t = T_rect_obj[:3, :3], T_rect_obj[:3, 3]
+    centre = R @ body.centre + t
+    turned = []
+    for axis in body.principal_axes:
+        R_turned = R @ rotation_about_axis(axis, np.pi)
+        turned.append(make_T(R_turned, centre - R_turned @ body.centre))
+    return turned
 
 
 def ranked(hypotheses: list[Hypothesis], keep: int, distinct) -> list[Hypothesis]:

@@ -2,12 +2,13 @@
 
 A lock on a wrong pose that the outline fits nearly as well (an amphora turned end over end in
 haze) is otherwise kept for good. Once the tracked frames' quality (`quality.track_quality`, the
-confidence before its calibration) has stayed mostly low, the detector searches the whole frame, and
-one of its hypotheses (its best or a rival it kept, such as the tracked pose's twin end over end)
-replaces the tracked pose only when it scores at least a floor and a margin more; either way the
-verdict says how decisive it was, which the confidence carries.
+confidence before its calibration) has stayed mostly low, or the track has been followed for a while
+since its lock (from afar the detector often finds a pose it does not find from nearer), the detector
+searches the whole frame, and one of its hypotheses (its best or a rival it kept, such as the tracked
+pose's twin end over end) replaces the tracked pose only when it scores at least a floor and a margin
+more; either way the verdict says how decisive it was, which the confidence carries.
 Both thresholds are strict because a detection's score alone often favours a wrong pose over a good
-track; the trigger is rare for the same reason and for speed (a re-check costs a detection and the
+track; the triggers back off for the same reason and for speed (a re-check costs a detection and the
 scoring; docs/decisions.md: "Re-check of a doubtful track").
 """
 
@@ -40,6 +41,10 @@ class RecheckParams:
     # Each re-check that leaves the track standing doubles the run the next one waits for (until a
     # replacement or a new lock): a track that stays doubtful but right costs a few re-checks, not one every `after` frames.
     backoff: float = 2.0
+    # However well it fits, a track is also re-checked once it has been followed this many frames since its lock
+    # (doubling by the back-off too): from afar the detector often locks onto a twin that fits about as well, which
+    # it finds to be wrong from nearer (docs/decisions.md: "Re-check of a doubtful track").
+    every: int = 15
     min_score: float = 0.9  # the detection's score must reach this...
     margin: float = 0.05  # ...and beat the tracked pose's by this much
 
@@ -52,18 +57,20 @@ class Recheck:
         self.reset()
 
     def reset(self) -> None:
-        """Forget the run of doubtful frames and the back-off (a new lock)."""
-        self._doubtful = 0
-        self._wait = float(self.params.after)
+        """Forget the run of doubtful frames, the frames followed and the back-off (a new lock)."""
+        self._doubtful, self._followed = 0, 0
+        self._wait, self._period = float(self.params.after), float(self.params.every)
 
     def due(self, estimate: PoseEstimate) -> bool:
-        """Count this frame's estimate; True (and the count restarts) once the doubtful frames, less the others, are enough."""
+        """Count this frame's estimate; True (and the counts restart) once the doubtful frames, less the others, are
+        enough, or the tracked frames since the lock or the last re-check are."""
         quality = track_quality(estimate.cues) if estimate.cues else 0.0  # a rejected frame has none
         doubtful = estimate.state == "tracking" and quality < self.params.below
         self._doubtful = self._doubtful + 1 if doubtful else max(0, self._doubtful - 1)
-        if self._doubtful < self._wait:
+        self._followed += estimate.state == "tracking"
+        if self._doubtful < self._wait and self._followed < self._period:
             return False
-        self._doubtful = 0
+        self._doubtful, self._followed = 0, 0
         return True
 
     def verdict(self, view: FrameView, T_tracked: NDArray[np.float64], found: Detection) -> Verdict:
@@ -76,13 +83,7 @@ class Recheck:
         the worse of the two counting, so the detection does not win only by being judged on the
         evidence it was fitted to."""
         poses = [T_tracked, found.refinement.T_rect_obj] + [rival.refinement.T_rect_obj for rival in found.rivals]
-        rois = view.geometry.covering(poses)
-        scores = np.full(len(poses), np.inf)
-        for provider in dict.fromkeys((self.detector.evidence, found.evidence)):
-            shared = view.evidence(rois, provider)
-            disparity = view.disparity_of_poses(poses, shared)
-            scores = np.minimum(scores, [self.detector.score(T, shared, disparity) for T in poses])
-        scores = self.detector.shaded(poses, scores, view)
+        scores = self.detector.compare(poses, view, (self.detector.evidence, found.evidence))
         kept, challenger = float(scores[0]), 1 + int(np.argmax(scores[1:]))
         detected = float(scores[challenger])
         replace = detected >= max(kept + self.params.margin, self.params.min_score) and self.detector.distinct(poses[0], poses[challenger])
@@ -94,6 +95,7 @@ class Recheck:
             return Verdict(challenger - 1, sure)
         log.debug("re-check: the track stands (score %.2f against the detection's %.2f)", kept, detected)
         self._wait *= self.params.backoff
+        self._period *= self.params.backoff
         return Verdict(None, sure)
 
 

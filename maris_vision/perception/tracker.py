@@ -52,6 +52,7 @@ from maris_vision.perception.preprocess import Preprocessor
 from maris_vision.perception.quality import covariance_cam, position_sigma, stability, track_quality, weaker_iou
 from maris_vision.perception.recheck import Recheck, RecheckParams
 from maris_vision.perception.rectify import Rectifier
+from maris_vision.perception.rivals import RivalParams, Rivals
 from maris_vision.perception.roi import RoiGeometry
 from maris_vision.perception.roi_stereo import ObjectStereo
 from maris_vision.perception.view import FrameView
@@ -71,6 +72,7 @@ class TrackerConfig:
     preprocess: bool = False  # backscatter removal, white balance, CLAHE on the ROI: off, it measured worse (docs/benchmarks.md)
     depth: bool = True  # stereo depth on the ROI joins the region modality
     remember_orientation: bool = True  # predict the resting object's orientation from its world-frame memory
+    follow_rivals: bool = True  # compare the hypotheses a lock beat with the track now and then (`rivals.py`)
     in_hand: bool = True  # once the gripper closes on the object, follow it with the hand (`in_hand.py`)
     roi_growth: float = 0.25  # ROI = predicted silhouette box grown by this share of its size...
     roi_pad_px: int = 12  # ...plus this many pixels
@@ -81,6 +83,7 @@ class TrackerConfig:
     optimizer: OptimizerParams = field(default_factory=OptimizerParams)
     orientation_memory: OrientationMemoryParams = field(default_factory=OrientationMemoryParams)
     recheck: RecheckParams = field(default_factory=RecheckParams)
+    rivals: RivalParams = field(default_factory=RivalParams)
     grip: InHandParams = field(default_factory=InHandParams)
 
     @classmethod
@@ -124,6 +127,7 @@ class Tracker:
         self.optimizer = Optimizer(self.body, projections, self.size, modalities, config.optimizer)
         self.detector = Detector(self.body, self.optimizer, segnet, depth)
         self.recheck = Recheck(self.detector, config.recheck)
+        self.rivals = Rivals(self.detector, config.rivals) if config.follow_rivals else None
         self.orientation = (OrientationMemory(self.body.symmetry_axes, config.optimizer.translation_damping, config.orientation_memory)
                             if config.remember_orientation else None)  # fmt: skip
         self.grip = InHand(rig, self.robot, self.body, config.grip) if config.in_hand else None
@@ -141,6 +145,8 @@ class Tracker:
         self._covariance = np.diag([1.0] * 3 + [np.pi**2 / 3] * 3)
         self.evidence.reset()
         self.recheck.reset()
+        if self.rivals is not None:
+            self.rivals.reset()
         if self.orientation is not None:
             self.orientation.reset()
         if self.grip is not None:
@@ -179,32 +185,43 @@ class Tracker:
         T_pred = self._T_rect_cam @ camera_motion @ invert_T(self._T_rect_cam) @ self._T_rect_obj
         prior = None
         if self.orientation is not None and self.orientation.active:
-            R_pred, rotation_information = self.orientation.prediction(self._R_world_rect(T_world_cam))
+            R_pred, rotation_information = self.orientation.prediction(self._T_world_rect(T_world_cam)[:3, :3])
             T_pred = make_T(R_pred, T_pred[:3, 3])
             prior = np.zeros((6, 6))
             prior[:3, :3] = rotation_information
-        view, evidence, refined = self._refine(frame, T_pred, prior, clock)
+        contest = self.rivals is not None and self.state == "tracking" and self.rivals.due()
+        rivals = self.rivals.poses(self._T_world_rect(T_world_cam)) if contest else []
+        view, evidence, refined = self._refine(frame, T_pred, prior, clock, also=rivals)
         estimate = self._judge(refined, evidence, view, timings, fallback=T_pred)
         clock.lap("judge")
         if self.recheck.due(estimate):
             return self._recheck(frame, view.masks, estimate, clock, timings)
+        if contest and self.state == "tracking":
+            return self._contest(view, estimate, T_world_cam, clock, timings)
         return self._with_total(estimate)
 
     def _refine(self, frame: LiveFrame, T_pred: NDArray[np.float64], prior: NDArray[np.float64] | None,
-                clock: _Clock) -> tuple[FrameView, dict[str, EvidenceImage], Refinement]:  # fmt: skip
-        """The frame's view and evidence around a predicted pose, and the pose refined from it."""
-        rois, span = self.geometry.rois(T_pred), self.geometry.depth_span(T_pred)
+                clock: _Clock, also: list[NDArray[np.float64]] | None = None) -> tuple[FrameView, dict[str, EvidenceImage], Refinement]:  # fmt: skip
+        """The frame's view and evidence around a predicted pose, and the pose refined from it; the view also covers
+        the poses `also` (rivals to compare)."""
         # Evidence that needs a pose to work at all reads the whole images; otherwise the ROIs and the band
         # around the silhouette its learning reads. The stereo sees nothing else either (object pixels only).
-        regions = None if self.evidence.needs_pose else self.geometry.regions(rois, self.evidence.context_px)
+        seen = self.geometry.covering([T_pred, *(also or [])])
+        regions = None if self.evidence.needs_pose else self.geometry.regions(seen, self.evidence.context_px)
         view = self._view(frame, regions, clock)
+        return view, *self._refine_in(view, T_pred, prior, clock)
+
+    def _refine_in(self, view: FrameView, T_pred: NDArray[np.float64], prior: NDArray[np.float64] | None,
+                   clock: _Clock) -> tuple[dict[str, EvidenceImage], Refinement]:  # fmt: skip
+        """The evidence around a predicted pose in a view that covers it, and the pose refined from it."""
+        rois, span = self.geometry.rois(T_pred), self.geometry.depth_span(T_pred)
         evidence = view.evidence(rois, self.evidence)
         clock.lap("evidence")
         disparity = view.disparity(evidence, rois["left"], span)
         clock.lap("stereo")
         refined = self.optimizer.refine(T_pred, Measurements(evidence, disparity), prior=prior)
         clock.lap("refine")
-        return view, evidence, refined
+        return evidence, refined
 
     def _held(self, frame: LiveFrame, T_pred: NDArray[np.float64], clock: _Clock, timings: dict[str, float]) -> PoseEstimate:
         """The object in the closed hand: the hand's prediction refined on what shows between the fingers, judged by `in_hand.py`.
@@ -213,6 +230,8 @@ class Tracker:
         assert self.grip is not None  # only _process calls this, with a grip
         _, evidence, refined = self._refine(frame, T_pred, self.grip.prior, clock)
         held = self.grip.judge(T_pred, refined, evidence)
+        if self.rivals is not None:  # poses of the object where it rested: it has moved
+            self.rivals.reset()
         self._T_rect_obj, self.state, self._rejections, self._settled = held.T_rect_obj, "held", 0, 0
         R_cam_obj = self._T_rect_cam[:3, :3].T @ held.T_rect_obj[:3, :3]
         self._covariance = covariance_cam(refined.equations.H + self.grip.prior, R_cam_obj, self.config.covariance_inflation, self.body.symmetry_axes)
@@ -238,9 +257,15 @@ class Tracker:
         found, evidence, _ = best
         self._decisiveness = found.decisiveness
         self.recheck.reset()  # a new lock: no run of doubt, no back-off
+        self._follow(found.refinement.T_rect_obj, [rival.refinement.T_rect_obj for rival in found.rivals])
         estimate = self._judge(found.refinement, evidence, view, timings, fallback=None)
         clock.lap("judge")
         return self._with_total(estimate)
+
+    def _follow(self, T_locked: NDArray[np.float64], rivals: list[NDArray[np.float64]]) -> None:
+        """Follow the poses a new lock beat, and its twins (rectified left frame, this frame's camera)."""
+        if self.rivals is not None and self._T_world_cam is not None:  # the latter only for mypy: _process set it
+            self.rivals.start(self._T_world_rect(self._T_world_cam), T_locked, rivals)
 
     def _best_detection(self, view: FrameView) -> tuple[Detection, dict[str, EvidenceImage], float] | None:
         """The detector's levels in turn until one's silhouette IoU passes; the best with its evidence and IoU, or None."""
@@ -268,7 +293,9 @@ class Tracker:
                 verdict = self.recheck.verdict(view, self._T_rect_obj, found)
                 self._decisiveness = verdict.decisiveness
                 if verdict.replacement is not None:
-                    replacement = (found.refinement, *(rival.refinement for rival in found.rivals))[verdict.replacement]
+                    hypotheses = (found.refinement, *(rival.refinement for rival in found.rivals))
+                    replacement = hypotheses[verdict.replacement]
+                    self._follow(replacement.T_rect_obj, [self._T_rect_obj] + [h.T_rect_obj for h in hypotheses if h is not replacement])
         except (cv2.error, np.linalg.LinAlgError, ValueError):
             log.exception("re-check failed; the tracked estimate stands")
         clock.lap("recheck")
@@ -278,6 +305,31 @@ class Tracker:
         evidence = best[1] if replacement is found.refinement else view.evidence(self.geometry.rois(replacement.T_rect_obj), found.evidence)
         self.evidence.reset()  # the histograms learned the doubtful pose's silhouette this frame: relearn from the detection's
         estimate = self._judge(replacement, evidence, view, timings, fallback=None)
+        clock.lap("judge")
+        return self._with_total(estimate)
+
+    def _contest(self, view: FrameView, tracked: PoseEstimate, T_world_cam: NDArray[np.float64], clock: _Clock,
+                 timings: dict[str, float]) -> PoseEstimate:  # fmt: skip
+        """Compare the rivals with the tracked pose (`rivals.py`): one that has won enough comparisons is refined in
+        full and judged as a new lock; the comparison's decisiveness scales the confidence from now on.
+
+        A failure inside the comparison keeps the tracked estimate, which this frame has already committed."""
+        assert self.rivals is not None and self._T_rect_obj is not None  # only _process calls this, while tracking
+        try:
+            outcome = self.rivals.compare(view, self._T_rect_obj, self._T_world_rect(T_world_cam))
+            if outcome.decisiveness is not None:
+                self._decisiveness = outcome.decisiveness
+            if outcome.replacement is None:
+                clock.lap("rivals")
+                return self._with_total(tracked)
+            evidence, refined = self._refine_in(view, outcome.replacement.T_rect_obj, None, clock)
+        except (cv2.error, np.linalg.LinAlgError, ValueError):
+            log.exception("comparison of rivals failed; the tracked estimate stands")
+            clock.lap("rivals")
+            return self._with_total(tracked)
+        self.recheck.reset()
+        self.evidence.reset()  # the histograms learned the beaten pose's silhouette this frame: relearn from the rival's
+        estimate = self._judge(refined, evidence, view, timings, fallback=None)
         clock.lap("judge")
         return self._with_total(estimate)
 
@@ -307,9 +359,9 @@ class Tracker:
             self.state = "lost"
         return self._estimate(self.state, 0.0, timings, f"silhouette IoU {iou:.2f} too low")
 
-    def _R_world_rect(self, T_world_cam: NDArray[np.float64]) -> NDArray[np.float64]:
-        """The rectified left frame's orientation in navigation's world frame."""
-        return T_world_cam[:3, :3] @ self._T_rect_cam[:3, :3].T
+    def _T_world_rect(self, T_world_cam: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The rectified left frame's pose in navigation's world frame."""
+        return T_world_cam @ invert_T(self._T_rect_cam)
 
     def _remember_orientation(self, refined: Refinement, detected: bool) -> None:
         """Show the orientation memory an accepted estimate (a detection starts it afresh)."""
@@ -317,7 +369,7 @@ class Tracker:
             return
         if detected:
             self.orientation.reset()
-        R_world_obj = self._R_world_rect(self._T_world_cam) @ refined.T_rect_obj[:3, :3]
+        R_world_obj = self._T_world_rect(self._T_world_cam)[:3, :3] @ refined.T_rect_obj[:3, :3]
         self.orientation.observe(R_world_obj, refined.equations.H, refined.data_pull)
 
     def _with_total(self, estimate: PoseEstimate) -> PoseEstimate:
