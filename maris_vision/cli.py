@@ -213,6 +213,7 @@ ABLATION_FLAGS = {
     "preprocess": (False, "lighting preprocessing of the ROIs (off by default: it measured worse)"),
     "depth": (True, "no stereo depth modality"),
     "remember_orientation": (True, "predict the orientation from the last estimate, not the world-frame memory"),
+    "follow_rivals": (True, "do not follow the hypotheses a lock beat and compare them with the track"),
     "in_hand": (True, "no in-hand mode: the object is tracked as resting while the closed gripper holds it"),
 }
 

@@ -256,8 +256,8 @@ class Detector:
 
     def shaded(self, poses: list[NDArray[np.float64]], scores: NDArray[np.float64], view: FrameView) -> NDArray[np.float64]:
         """The scores of poses compared with each other, each lowered by `shading_weight` times how much less of the
-        shading it explains than the best-shaded pose among them."""
-        if self.params.shading_weight == 0.0 or len(poses) < 2:
+        shading it explains than the best-shaded pose among them (unchanged for a body whose shading is not informative)."""
+        if self.params.shading_weight == 0.0 or len(poses) < 2 or not self.shading.informative:
             return np.asarray(scores, float)
         explained = np.array([self.shading.explained(T, view) for T in poses])
         return np.asarray(scores, float) - self.params.shading_weight * (explained.max() - explained)

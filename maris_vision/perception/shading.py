@@ -9,6 +9,9 @@ backscatter veil, and the fit's scale the water's attenuation). So the share of 
 surface's brightness variance that the best such fit explains is high at the true pose and low at
 a pose that lays the normals out wrongly (docs/decisions.md: "Shading tells twins apart").
 A plain or evenly fouled surface explains nothing at any pose: the cue is then silent, not wrong.
+Nor can it tell anything for a faceted body (a box, a beam): it shows a few flat faces, and a linear
+function of a few normals plus a constant fits any few face brightnesses, at the true pose or a
+wrong one; such a body's shading is not `informative`.
 """
 
 from __future__ import annotations
@@ -39,6 +42,7 @@ class Shading:
         self._centres = {side: camera_centre(P) for side, P in projections.items()}
         self._min_samples, self._grazing_cos, self._cell_px = min_samples, grazing_cos, cell_px
         self._depth_tolerance_m = 0.02 * body.diameter_m
+        self.informative = not faceted(body.face_normals, mesh.area_faces)
 
     def explained(self, T_rect_obj: NDArray[np.float64], view: FrameView) -> float:
         """In [0, 1]: the mean over both cameras of the share of the visible samples' brightness variance that a
@@ -78,3 +82,11 @@ class Shading:
         A = np.c_[np.ones(len(n)), n]
         coefficients, *_ = np.linalg.lstsq(A, brightness, rcond=None)
         return float(max(0.0, 1.0 - (brightness - A @ coefficients).var() / spread))
+
+
+def faceted(normals: NDArray[np.float64], areas: NDArray[np.float64], planes: int = 8, share: float = 0.8) -> bool:
+    """Whether at least `share` of a mesh's area faces along its `planes` most common directions (unit normals binned
+    by their components to a tenth, about 6 deg)."""
+    _, direction = np.unique(np.round(normals / 0.1).astype(np.int64), axis=0, return_inverse=True)
+    area_per_direction = np.bincount(direction.ravel(), weights=areas)
+    return float(np.sort(area_per_direction)[::-1][:planes].sum()) >= share * float(areas.sum())

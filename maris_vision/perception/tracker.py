@@ -10,9 +10,11 @@ modalities of both cameras (`optimizer.py`, `modalities/`), and the quality chec
 state (`searching` until a first lock, `tracking`, `lost` after repeated rejections) and a
 confidence (`quality.py`). While tracking, the prediction's orientation comes from a world-frame
 memory of the resting object's (`orientation_memory.py`), which holds it where the evidence barely
-constrains it. A track that stays untrusted for several frames is re-checked by the detector,
-one of whose hypotheses takes over only when it fits clearly better (`recheck.py`); the confidence
-says how clearly the pose beat its rivals (`hypotheses.py`). Once the gripper has closed
+constrains it. A track that stays untrusted for several frames, or has been followed for a while,
+is re-checked by the detector, one of whose hypotheses takes over only when it fits clearly better
+(`recheck.py`); the hypotheses a lock beat, and its twins, are followed in the world frame and
+compared with the track every few frames, and one that keeps winning takes over (`rivals.py`); the
+confidence says how clearly the pose beat its rivals when last compared (`hypotheses.py`). Once the gripper has closed
 on the object (the finger encoders say so), the object moves with the hand: the prediction comes
 from the hand's kinematics and the grasp offset seen at closing, the state is `held`, and the
 confidence says how much of the object shows between the fingers (`in_hand.py`).
