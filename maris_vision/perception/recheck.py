@@ -81,7 +81,7 @@ class Recheck:
         stereo covering them all, so none gains from its own region of interest; and each on the
         network's plain evidence and on the level the detection was found at (its core, in haze),
         the worse of the two counting, so the detection does not win only by being judged on the
-        evidence it was fitted to."""
+        evidence it was fitted to; then shaded (`Detector.compare`)."""
         poses = [T_tracked, found.refinement.T_rect_obj] + [rival.refinement.T_rect_obj for rival in found.rivals]
         scores = self.detector.compare(poses, view, (self.detector.evidence, found.evidence))
         kept, challenger = float(scores[0]), 1 + int(np.argmax(scores[1:]))
@@ -91,12 +91,16 @@ class Recheck:
         losers = [float(score) for i, score in enumerate(scores) if i != winner and self.detector.distinct(poses[i], poses[winner])]
         sure = decisiveness(float(scores[winner]), max(losers, default=None), self.detector.params.tie_margin)
         if replace:
-            log.info("re-check: hypothesis %d of the detection (score %.2f) replaces the doubtful track (%.2f)", challenger - 1, detected, kept)
+            log.info("re-check: hypothesis %d of the detection (score %.2f) replaces the track (%.2f)", challenger - 1, detected, kept)
             return Verdict(challenger - 1, sure)
         log.debug("re-check: the track stands (score %.2f against the detection's %.2f)", kept, detected)
+        self.stood()
+        return Verdict(None, sure)
+
+    def stood(self) -> None:
+        """A re-check left the track standing: the next one waits twice as long (the back-off)."""
         self._wait *= self.params.backoff
         self._period *= self.params.backoff
-        return Verdict(None, sure)
 
 
 @dataclass(frozen=True)

@@ -66,12 +66,12 @@ class Rivals:
         self._frames = 0
 
     def start(self, T_world_rect: NDArray[np.float64], T_locked: NDArray[np.float64], rivals: list[NDArray[np.float64]]) -> None:
-        """A new lock at `T_locked` beat these poses (rectified left frame, camera at `T_world_rect`): follow them, and
-        the lock's own twins (`half_turns`) distinct from it and from them, from now on."""
-        poses = list(rivals)
-        for twin in half_turns(self.detector.body, T_locked):
-            if all(self.detector.distinct(twin, T) for T in [T_locked, *poses]):
-                poses.append(twin)
+        """A new lock at `T_locked` beat these poses (rectified left frame, camera at `T_world_rect`): follow them and
+        the lock's own twins (`half_turns`) from now on, each distinct from the lock and from those before it."""
+        poses: list[NDArray[np.float64]] = []
+        for candidate in [*rivals, *half_turns(self.detector.body, T_locked)]:
+            if all(self.detector.distinct(candidate, T) for T in [T_locked, *poses]):
+                poses.append(candidate)
         self._T_world_obj = [T_world_rect @ T for T in poses]
         self._wins = [0] * len(poses)
         self._frames = 0
@@ -91,7 +91,8 @@ class Rivals:
     def compare(self, view: FrameView, T_tracked: NDArray[np.float64], T_world_rect: NDArray[np.float64]) -> Comparison:
         """Refine each rival briefly on the outline, score all with the tracked pose in one evidence, and judge.
 
-        The rivals' refined poses are kept (the world-frame poses follow navigation's drift as the track does)."""
+        The rivals' refined poses are kept (the world-frame poses follow navigation's drift as the track does). A
+        winner is only named: the caller judges whether it takes over, and then `start`s afresh around it."""
         predicted = self.poses(T_world_rect)
         evidence = view.evidence(view.geometry.covering([T_tracked, *predicted]), self.detector.evidence)
         # The tracked pose is refined in this evidence as the rivals are, so that none is judged on evidence it was fitted to
@@ -107,13 +108,11 @@ class Rivals:
         self._wins = [self._wins[i] + 1 if rivals[i] >= tracked + self.params.margin else 0 for i in range(len(rivals))]
         self._T_world_obj = [T_world_rect @ r.T_rect_obj for r in refined]
         best = max(keep, key=lambda i: rivals[i], default=None)
-        if best is not None and self._wins[best] >= self.params.wins:
-            log.info("rival %d (score %.2f) replaces the track (%.2f) after %d comparisons won", best, rivals[best], tracked, self._wins[best])
-            others = [T_tracked] + [poses[1 + i] for i in keep if i != best]
-            losers = [tracked] + [float(rivals[i]) for i in keep if i != best]
-            self.start(T_world_rect, refined[best].T_rect_obj, others)
-            return Comparison(refined[best], decisiveness(float(rivals[best]), max(losers), self.detector.params.tie_margin))
         self._T_world_obj = [self._T_world_obj[i] for i in keep]
         self._wins = [self._wins[i] for i in keep]
+        if best is not None and self._wins[keep.index(best)] >= self.params.wins:
+            log.info("rival %d (score %.2f) has beaten the track (%.2f) in %d comparisons", best, rivals[best], tracked, self.params.wins)
+            losers = [tracked] + [float(rivals[i]) for i in keep if i != best]
+            return Comparison(refined[best], decisiveness(float(rivals[best]), max(losers), self.detector.params.tie_margin))
         rival = max((float(rivals[i]) for i in keep), default=None)
         return Comparison(None, decisiveness(tracked, rival, self.detector.params.tie_margin))

@@ -197,7 +197,9 @@ class Tracker:
         estimate = self._judge(refined, evidence, view, timings, fallback=T_pred)
         clock.lap("judge")
         if self.recheck.due(estimate):
-            return self._recheck(frame, view.masks, estimate, clock, timings)
+            replaced = self._recheck(frame, view.masks, clock, timings)
+            if replaced is not None:
+                return replaced
         if contest and self.state == "tracking":
             return self._contest(view, estimate, T_world_cam, clock, timings)
         return self._with_total(estimate)
@@ -214,10 +216,11 @@ class Tracker:
         return view, *self._refine_in(view, T_pred, prior, clock)
 
     def _refine_in(self, view: FrameView, T_pred: NDArray[np.float64], prior: NDArray[np.float64] | None,
-                   clock: _Clock) -> tuple[dict[str, EvidenceImage], Refinement]:  # fmt: skip
-        """The evidence around a predicted pose in a view that covers it, and the pose refined from it."""
+                   clock: _Clock, provider: Evidence | None = None) -> tuple[dict[str, EvidenceImage], Refinement]:  # fmt: skip
+        """The evidence around a predicted pose in a view that covers it (the tracker's, or `provider`'s), and the pose
+        refined from it."""
         rois, span = self.geometry.rois(T_pred), self.geometry.depth_span(T_pred)
-        evidence = view.evidence(rois, self.evidence)
+        evidence = view.evidence(rois, provider or self.evidence)
         clock.lap("evidence")
         disparity = view.disparity(evidence, rois["left"], span)
         clock.lap("stereo")
@@ -281,11 +284,12 @@ class Tracker:
                 break
         return best
 
-    def _recheck(self, frame: LiveFrame, masks, tracked: PoseEstimate, clock: _Clock, timings: dict[str, float]) -> PoseEstimate:
-        """Detect afresh in a frame whose tracked pose stayed doubtful; one of the detection's hypotheses takes over
-        if it clearly scores higher, and the verdict's decisiveness scales the confidence from now on.
+    def _recheck(self, frame: LiveFrame, masks, clock: _Clock, timings: dict[str, float]) -> PoseEstimate | None:
+        """Detect afresh in a frame whose track is due a re-check; one of the detection's hypotheses takes over if it
+        clearly scores higher (its estimate is returned), and the verdict's decisiveness scales the confidence from now on.
 
-        A failure inside the re-check keeps the tracked estimate, which this frame has already committed."""
+        None when the track stands (the tracked estimate this frame has already committed), a failure inside the
+        re-check included."""
         replacement = None
         try:
             view = FrameView(self.rectifier.pair(frame.rgb), masks, self.geometry, self.stereo, self.preprocessor)
@@ -298,11 +302,14 @@ class Tracker:
                     hypotheses = (found.refinement, *(rival.refinement for rival in found.rivals))
                     replacement = hypotheses[verdict.replacement]
                     self._follow(replacement.T_rect_obj, [self._T_rect_obj] + [h.T_rect_obj for h in hypotheses if h is not replacement])
+            else:
+                self.recheck.stood()  # nothing to compare with: the track stands as after a verdict
         except (cv2.error, np.linalg.LinAlgError, ValueError):
             log.exception("re-check failed; the tracked estimate stands")
+            self.recheck.stood()
         clock.lap("recheck")
         if replacement is None:
-            return self._with_total(tracked)
+            return None
         self.recheck.reset()
         evidence = best[1] if replacement is found.refinement else view.evidence(self.geometry.rois(replacement.T_rect_obj), found.evidence)
         self.evidence.reset()  # the histograms learned the doubtful pose's silhouette this frame: relearn from the detection's
@@ -319,16 +326,22 @@ class Tracker:
         assert self.rivals is not None and self._T_rect_obj is not None  # only _process calls this, while tracking
         try:
             outcome = self.rivals.compare(view, self._T_rect_obj, self._T_world_rect(T_world_cam))
+            clock.lap("rivals")
             if outcome.decisiveness is not None:
                 self._decisiveness = outcome.decisiveness
             if outcome.replacement is None:
-                clock.lap("rivals")
                 return self._with_total(tracked)
-            evidence, refined = self._refine_in(view, outcome.replacement.T_rect_obj, None, clock)
+            # Judged on the network's evidence: this frame's histograms learned the silhouette of the pose it beat.
+            evidence, refined = self._refine_in(view, outcome.replacement.T_rect_obj, None, clock, self.detector.evidence)
         except (cv2.error, np.linalg.LinAlgError, ValueError):
             log.exception("comparison of rivals failed; the tracked estimate stands")
             clock.lap("rivals")
             return self._with_total(tracked)
+        if weaker_iou(refined.silhouettes, evidence) < self.config.accept_iou:
+            log.info("the rival that won its comparisons does not fit well enough to take over; the track stands")
+            self._decisiveness = 0.0  # it stands beaten
+            return self._with_total(tracked)
+        self._follow(refined.T_rect_obj, [self._T_rect_obj, *self.rivals.poses(self._T_world_rect(T_world_cam))])
         self.recheck.reset()
         self.evidence.reset()  # the histograms learned the beaten pose's silhouette this frame: relearn from the rival's
         estimate = self._judge(refined, evidence, view, timings, fallback=None)

@@ -70,3 +70,12 @@ def test_a_twin_lock_stays_without_its_rivals_and_is_won_back_with_them(approach
     assert np.all(errors[won_back:] < 5), f"rotation errors with the rivals: {np.round(errors)}"
     wrong = errors > 45
     assert np.all(confidences[wrong] < 0.5), f"confidences while wrong: {np.round(confidences[wrong], 2)}"
+
+
+def test_with_the_periodic_recheck_too_the_twin_lock_is_won_back(approached_rock):
+    """The default tracker: the re-check due after 15 tracked frames falls on a comparison's frame, and both run."""
+    rig, model, samples = approached_rock
+    errors, confidences = _errors_after_a_twin_lock(Tracker(rig, model), samples, model)
+    assert np.all(errors[-4:] < 5), f"rotation errors: {np.round(errors)}"
+    assert np.all(confidences[errors > 45] < 0.5), f"confidences while wrong: {np.round(confidences[errors > 45], 2)}"
+

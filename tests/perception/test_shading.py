@@ -5,12 +5,13 @@ import numpy as np
 import pytest
 
 from maris_vision.datasets.generator import OPEN_FINGERS, vehicle_pose_for_range
-from maris_vision.geometry import invert_T, make_T, quat_wxyz_from_matrix, rotation_about_axis
+from maris_vision.geometry import invert_T, make_T, quat_wxyz_from_matrix
 from maris_vision.objects.model import load_object
 from maris_vision.objects.procedural.registry import procedural_name
 from maris_vision.perception.body import Body
 from maris_vision.perception.detector import Detector, DetectorParams
 from maris_vision.perception.evidence import SegnetEvidence
+from maris_vision.perception.hypotheses import half_turns
 from maris_vision.perception.modalities.region import region_modalities
 from maris_vision.perception.optimizer import Optimizer
 from maris_vision.perception.rectify import Rectifier
@@ -55,22 +56,12 @@ def rock():
     return body, T_rect_obj, projections, view, rig
 
 
-def _half_turns(body: Body, T: np.ndarray) -> list[np.ndarray]:
-    """The pose turned a half turn about each of the body's axes through its centre: the outline's near twins."""
-    centre = T[:3, :3] @ body.centre + T[:3, 3]
-    turned = []
-    for axis in np.eye(3):
-        R = rotation_about_axis(T[:3, :3] @ axis, np.pi) @ T[:3, :3]
-        turned.append(make_T(R, centre - R @ body.centre))
-    return turned
-
-
 def test_the_true_pose_explains_the_shading_and_a_half_turn_does_not(rock):
     body, T_true, projections, view, _ = rock
     shading = Shading(body, projections)
     true = shading.explained(T_true, view)
     assert true > 0.5
-    for T in _half_turns(body, T_true):
+    for T in half_turns(body, T_true):
         assert shading.explained(T, view) < true - 0.25
 
 
@@ -86,10 +77,21 @@ def test_an_even_surface_or_a_hidden_one_explains_nothing(rock):
 def test_hypotheses_compared_lose_score_by_the_shading_they_explain_less(rock):
     body, T_true, projections, view, rig = rock
     optimizer = Optimizer(body, projections, rig.size, list(region_modalities(projections, rig.size)))
-    turned = _half_turns(body, T_true)[0]
+    turned = half_turns(body, T_true)[0]
     shading = Shading(body, projections)
     gap = shading.explained(T_true, view) - shading.explained(turned, view)
     weighted = Detector(body, optimizer, SegnetEvidence(), params=DetectorParams())
     np.testing.assert_allclose(weighted.shaded([T_true, turned], np.array([0.9, 0.92]), view), [0.9, 0.92 - DetectorParams().shading_weight * gap])
     unweighted = Detector(body, optimizer, SegnetEvidence(), params=DetectorParams(shading_weight=0.0))
     np.testing.assert_allclose(unweighted.shaded([T_true, turned], np.array([0.9, 0.92]), view), [0.9, 0.92])
+
+
+@pytest.mark.parametrize(
+    "name, informative",
+    [("box", False), (procedural_name("extrusion", 1000001), False), (procedural_name("handled_box", 1000001), False),
+     ("amphora", True), ("pipe_orange", True), (ROCK, True)],  # fmt: skip
+)
+def test_a_faceted_body_s_shading_tells_nothing(name, informative):
+    """A box or a beam shows a few flat faces, whose brightnesses any linear shading fits at a wrong pose too."""
+    body = Body(load_object(name))
+    assert Shading(body, {"left": np.eye(3, 4)}).informative is informative
