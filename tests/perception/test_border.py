@@ -5,12 +5,11 @@ drawn just inside the border, see object up to it: they may not put the edge the
 position along the axis as known (`modalities/region.py`).
 """
 
-import mujoco
 import numpy as np
 import pytest
+from renders import render_at_range
 
-from maris_vision.datasets.generator import OPEN_FINGERS, vehicle_pose_for_range
-from maris_vision.geometry import invert_T, make_T, quat_wxyz_from_matrix
+from maris_vision.geometry import make_T
 from maris_vision.objects.model import load_object
 from maris_vision.perception.body import Body, projection
 from maris_vision.perception.evidence import EvidenceImage, SegnetEvidence
@@ -18,39 +17,16 @@ from maris_vision.perception.modalities.base import Iteration, Measurements
 from maris_vision.perception.modalities.region import region_modalities
 from maris_vision.perception.optimizer import Optimizer
 from maris_vision.perception.quality import IN_VIEW_LOW, covariance_cam, position_sigma, track_quality
-from maris_vision.perception.rectify import Rectifier
 from maris_vision.perception.roi import RoiGeometry
 from maris_vision.render.placement import ObjectPlacement
-from maris_vision.render.stereo import StereoRenderer
-from maris_vision.render.water import load_water_class
-from maris_vision.render.world import build_world, make_data, set_joint_angles
-from maris_vision.rig import SIDES, rig_from_model
-from maris_vision.robot import STOWED_POSTURE
+from maris_vision.rig import SIDES
 
 
 @pytest.fixture(scope="module")
 def cut_pipe():
     """Coastal water, the pipe lying across the view 0.7 m ahead, the camera moved 8 cm along its axis, both ends off the left
     image: the rig, the pipe's true pose in the rectified left frame, and each camera's network evidence."""
-    world = build_world("pool", objects=[ObjectPlacement("pipe_orange", ahead=(2.0, 0.0, np.pi / 2))], seed=3)
-    data = make_data(world)
-    rig = rig_from_model(world.robot_xml)
-    renderer = StereoRenderer(world, load_water_class("coastal").sample(np.random.default_rng(5)), seed=11)
-    model = world.model
-    mujoco.mj_forward(model, data)
-    body = model.body(world.objects[0].body_name).id
-    T_world_obj = make_T(data.xmat[body].reshape(3, 3), data.xpos[body])
-    towards = T_world_obj[:3, 3] - world.vehicle_pose[:3, 3]
-    T_world_vehicle = vehicle_pose_for_range(T_world_obj, rig.T_vehicle_cam_left, 0.7, float(np.arctan2(towards[1], towards[0])))
-    T_world_vehicle[:3, 3] += 0.08 * T_world_obj[:3, 2]
-    q = model.jnt_qposadr[model.joint("vehicle_root").id]
-    data.qpos[q : q + 3] = T_world_vehicle[:3, 3]
-    data.qpos[q + 3 : q + 7] = quat_wxyz_from_matrix(T_world_vehicle[:3, :3])
-    set_joint_angles(model, data, dict(STOWED_POSTURE) | OPEN_FINGERS)
-    frame = renderer.render(data)
-    renderer.close()
-    T_rect_obj = make_T(rig.R1, np.zeros(3)) @ invert_T(frame.camera("left").T_world_cam) @ T_world_obj
-    rectified = Rectifier(rig).pair({side: frame.camera(side).rgb for side in SIDES})
+    rig, T_rect_obj, rectified = render_at_range(ObjectPlacement("pipe_orange", ahead=(2.0, 0.0, np.pi / 2)), "coastal", 0.7, slide_m=0.08)
     segnet = SegnetEvidence()
     evidence = {side: EvidenceImage.of(segnet.probability(side, rectified[side]), (0, 0, *rig.size), None, segnet.edge_bias_px) for side in SIDES}
     return rig, T_rect_obj, evidence

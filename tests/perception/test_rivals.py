@@ -2,8 +2,8 @@
 
 import numpy as np
 import pytest
+from renders import generated_dataset
 
-from maris_vision.datasets.bop import BopStereoDataset
 from maris_vision.datasets.metrics import Symmetry, pose_error
 from maris_vision.perception.hypotheses import half_turns
 from maris_vision.perception.recheck import RecheckParams
@@ -29,13 +29,7 @@ NO_RECHECK = RecheckParams(after=10**6, every=10**6)  # the rivals alone
 @pytest.fixture(scope="module")
 def approached_rock(tmp_path_factory):
     """A procedural rock approached in clear water from about 1.4 m (real renders, 22 frames at 10 Hz)."""
-    from maris_vision.datasets.generator import generate
-
-    out = tmp_path_factory.mktemp("rock_twin")
-    spec = out / "rock_twin.yaml"
-    spec.write_text(ROCK_SPEC)
-    generate(spec, out / "dataset")
-    dataset = BopStereoDataset(out / "dataset", "val")
+    dataset = generated_dataset(tmp_path_factory, ROCK_SPEC)
     samples = list(dataset.frames(dataset.scenes()[0]))
     return dataset.rig(), dataset.model(samples[0].gt["left"][0].obj_id), samples
 

@@ -5,6 +5,7 @@ import logging
 
 import numpy as np
 import pytest
+from renders import generated_dataset
 
 from maris_vision.datasets.bop import BopStereoDataset
 from maris_vision.datasets.metrics import Symmetry, pose_error
@@ -174,13 +175,7 @@ arm_occlusion: [0.0, 0.0]
 @pytest.fixture(scope="module")
 def turbid_amphora(tmp_path_factory):
     """An amphora approached in turbid water at about 1 m (real renders, 13 frames)."""
-    from maris_vision.datasets.generator import generate
-
-    out = tmp_path_factory.mktemp("wrong_lock")
-    spec = out / "wrong_lock.yaml"
-    spec.write_text(WRONG_LOCK_SPEC)
-    generate(spec, out / "dataset")
-    return BopStereoDataset(out / "dataset", "val")
+    return generated_dataset(tmp_path_factory, WRONG_LOCK_SPEC)
 
 
 def test_a_lock_end_over_end_is_replaced_within_ten_frames(turbid_amphora):
