@@ -51,6 +51,12 @@ def projection(P: NDArray[np.float64], X: NDArray[np.float64]) -> NDArray[np.flo
     return uvw[:, :2] / uvw[:, 2:3]
 
 
+def in_image(uv: NDArray[np.float64], size: tuple[int, int]) -> NDArray[np.bool_]:
+    """Which (N,2) pixel coordinates lie within an image of `size` (w, h): between its first and last pixel centres."""
+    w, h = size
+    return (uv[:, 0] >= 0) & (uv[:, 0] <= w - 1) & (uv[:, 1] >= 0) & (uv[:, 1] <= h - 1)
+
+
 def camera_centre(P: NDArray[np.float64]) -> NDArray[np.float64]:
     """The optical centre of a rectified camera in the rectified left frame (the right one sits at +B on x)."""
     return np.array([-P[0, 3] / P[0, 0], -P[1, 3] / P[1, 1], 0.0])
@@ -80,9 +86,9 @@ class Body:
         # Whether each of those faces runs along the edge from edges[:, 0] to edges[:, 1]: the direction
         # a silhouette edge takes from its front face, which lets the outline's winding fill the silhouette.
         self.edge_forward = (mesh.edges[:, 0] < mesh.edges[:, 1])[order].reshape(-1, 2)
-        points, faces = trimesh.sample.sample_surface(mesh, surface_points, seed=seed)
-        self.surface_points = np.asarray(points, float)
-        self.surface_normals = self.face_normals[faces]
+        self._mesh = mesh
+        self.face_areas = np.asarray(mesh.area_faces, float)
+        self.surface_points, self.surface_normals = self.sample_surface(surface_points, seed)
         lo, hi = self.vertices.min(axis=0), self.vertices.max(axis=0)
         self.centre = 0.5 * (lo + hi)
         self.corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])  # bounding box
@@ -94,12 +100,17 @@ class Body:
         _, _, self.principal_axes = np.linalg.svd(self.vertices - self.vertices.mean(axis=0), full_matrices=False)
         self.symmetry_axes = [np.asarray(s.axis, float) / np.linalg.norm(s.axis) for s in model.symmetries_continuous]
 
+    def sample_surface(self, count: int, seed: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """`count` points spread over the surface by area (seeded), and their faces' outward normals."""
+        points, faces = trimesh.sample.sample_surface(self._mesh, count, seed=seed)
+        return np.asarray(points, float), self.face_normals[faces]
+
     def outer_surface(self, tolerance_m: float = 0.001) -> NDArray[np.bool_]:
         """Which surface samples lie on the convex hull (within `tolerance_m`).
 
         A sample inside it (a pipe's bore, a vessel's inner wall) faces the camera but is hidden by
         the outer wall, so stereo sees that wall there, not the sample: such a partner is always wrong."""
-        hull = trimesh.Trimesh(self.vertices, self.faces, process=False).convex_hull
+        hull = self._mesh.convex_hull
         normals = np.asarray(hull.face_normals)
         offsets = np.einsum("ij,ij->i", normals, np.asarray(hull.triangles)[:, 0])
         depth_inside = np.min(offsets[None, :] - self.surface_points @ normals.T, axis=1)  # to the nearest hull plane
@@ -131,8 +142,7 @@ class Body:
         out_pos = _inside(silhouette, uv + _OUTSIDE_TEST_PX * normal)
         out_neg = _inside(silhouette, uv - _OUTSIDE_TEST_PX * normal)
         keep = (out_pos >= 0) & (out_neg >= 0) & (out_pos != out_neg)  # one side inside, one outside: outer
-        w, h = size
-        keep &= (uv[:, 0] >= 0) & (uv[:, 0] <= w - 1) & (uv[:, 1] >= 0) & (uv[:, 1] <= h - 1)
+        keep &= in_image(uv, size)
         normal = np.where(out_pos[:, None] == 1, -normal, normal)  # point from inside to outside
         idx = np.flatnonzero(keep)
         if len(idx) > max_points:

@@ -105,11 +105,10 @@ class Rivals:
         if max(scores) < self.params.min_score:
             return Comparison(None, None)
         keep = [i for i, score in enumerate(rivals) if score >= tracked - self.params.given_up_below and self.detector.distinct(poses[0], poses[1 + i])]
-        self._wins = [self._wins[i] + 1 if rivals[i] >= tracked + self.params.margin else 0 for i in range(len(rivals))]
-        self._T_world_obj = [T_world_rect @ r.T_rect_obj for r in refined]
+        wins = [self._wins[i] + 1 if rivals[i] >= tracked + self.params.margin else 0 for i in range(len(rivals))]
+        self._T_world_obj = [T_world_rect @ refined[i].T_rect_obj for i in keep]
+        self._wins = [wins[i] for i in keep]
         best = max(keep, key=lambda i: rivals[i], default=None)
-        self._T_world_obj = [self._T_world_obj[i] for i in keep]
-        self._wins = [self._wins[i] for i in keep]
         if best is not None and self._wins[keep.index(best)] >= self.params.wins:
             log.info("rival %d (score %.2f) has beaten the track (%.2f) in %d comparisons", best, rivals[best], tracked, self.params.wins)
             losers = [tracked] + [float(rivals[i]) for i in keep if i != best]

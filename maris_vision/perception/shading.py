@@ -17,10 +17,10 @@ wrong one; such a body's shading is not `informative`.
 from __future__ import annotations
 
 import numpy as np
-import trimesh
 from numpy.typing import NDArray
 
-from maris_vision.perception.body import Body, camera_centre, projection
+from maris_vision.geometry import transform_points
+from maris_vision.perception.body import Body, camera_centre, in_image, projection
 from maris_vision.perception.view import FrameView
 
 LUMA = np.array([0.299, 0.587, 0.114])  # brightness of an RGB pixel (ITU-R BT.601 weights)
@@ -35,14 +35,12 @@ class Shading:
         A sample counts as visible when it faces the camera more squarely than `grazing_cos` (near the outline a
         pixel mixes object and background) and is the nearest, within a fiftieth of the diameter, of the samples
         falling in its `cell_px` square (the body hides some of its own front faces)."""
-        mesh = trimesh.Trimesh(body.vertices, body.faces, process=False)
-        points, faces = trimesh.sample.sample_surface(mesh, samples, seed=seed)
-        self._points, self._normals = np.asarray(points, float), body.face_normals[faces]
+        self._points, self._normals = body.sample_surface(samples, seed)  # denser than the depth modality's samples
         self.projections = projections
         self._centres = {side: camera_centre(P) for side, P in projections.items()}
         self._min_samples, self._grazing_cos, self._cell_px = min_samples, grazing_cos, cell_px
         self._depth_tolerance_m = 0.02 * body.diameter_m
-        self.informative = not faceted(body.face_normals, mesh.area_faces)
+        self.informative = not faceted(body.face_normals, body.face_areas)
 
     def explained(self, T_rect_obj: NDArray[np.float64], view: FrameView) -> float:
         """In [0, 1]: the mean over both cameras of the share of the visible samples' brightness variance that a
@@ -50,8 +48,7 @@ class Shading:
         return float(np.mean([self._explained(side, T_rect_obj, view) for side in self.projections]))
 
     def _explained(self, side: str, T_rect_obj: NDArray[np.float64], view: FrameView) -> float:
-        R, t = T_rect_obj[:3, :3], T_rect_obj[:3, 3]
-        X, n = self._points @ R.T + t, self._normals @ R.T
+        X, n = transform_points(T_rect_obj, self._points), self._normals @ T_rect_obj[:3, :3].T
         to_camera = self._centres[side] - X
         cos = np.einsum("ij,ij->i", n, to_camera) / np.linalg.norm(to_camera, axis=1)
         front = (cos > self._grazing_cos) & (X[:, 2] > 0)
@@ -59,7 +56,7 @@ class Shading:
         image = view.rectified[side]
         h, w = image.shape[:2]
         uv = projection(self.projections[side], X) if len(X) else np.zeros((0, 2))
-        inside = (uv[:, 0] >= 0) & (uv[:, 0] <= w - 1) & (uv[:, 1] >= 0) & (uv[:, 1] <= h - 1)
+        inside = in_image(uv, (w, h))
         X, n, pixel = X[inside], n[inside], np.rint(uv[inside]).astype(np.int64)
         if view.masks is not None:
             seen = ~view.masks[side][pixel[:, 1], pixel[:, 0]]
