@@ -2,14 +2,14 @@
 
 A lock on a wrong pose that the outline fits nearly as well (an amphora turned end over end in
 haze) is otherwise kept for good. Once the tracked frames' quality (`quality.track_quality`, the
-confidence before its calibration) has stayed mostly low, or the track has been followed for a while
-since its lock (from afar the detector often finds a pose it does not find from nearer), the detector
-searches the whole frame, and one of its hypotheses (its best or a rival it kept, such as the tracked
-pose's twin end over end) replaces the tracked pose only when it scores at least a floor and a margin
-more; either way the verdict says how decisive it was, which the confidence carries.
+confidence before its calibration) has stayed mostly low, the detector searches the whole frame,
+and one of its hypotheses (its best or a rival it kept, such as the tracked pose's twin end over
+end) replaces the tracked pose only when it scores at least a floor and a margin more; either way
+the verdict says how decisive it was, which the confidence carries.
 Both thresholds are strict because a detection's score alone often favours a wrong pose over a good
-track; the triggers back off for the same reason and for speed (a re-check costs a detection and the
-scoring; docs/decisions.md: "Re-check of a doubtful track").
+track; the trigger backs off for the same reason and for speed (a re-check costs a detection and the
+scoring; docs/decisions.md: "Re-check of a doubtful track"). A confident track locked on a twin is left to
+the rivals (`rivals.py`), which cost a fraction of a detection.
 """
 
 from __future__ import annotations
@@ -41,10 +41,6 @@ class RecheckParams:
     # Each re-check that leaves the track standing doubles the run the next one waits for (until a
     # replacement or a new lock): a track that stays doubtful but right costs a few re-checks, not one every `after` frames.
     backoff: float = 2.0
-    # However well it fits, a track is also re-checked once it has been followed this many frames since its lock
-    # (doubling by the back-off too): from afar the detector often locks onto a twin that fits about as well, which
-    # it finds to be wrong from nearer (docs/decisions.md: "Re-check of a doubtful track").
-    every: int = 15
     min_score: float = 0.9  # the detection's score must reach this...
     margin: float = 0.05  # ...and beat the tracked pose's by this much
 
@@ -57,20 +53,18 @@ class Recheck:
         self.reset()
 
     def reset(self) -> None:
-        """Forget the run of doubtful frames, the frames followed and the back-off (a new lock)."""
-        self._doubtful, self._followed = 0, 0
-        self._wait, self._period = float(self.params.after), float(self.params.every)
+        """Forget the run of doubtful frames and the back-off (a new lock)."""
+        self._doubtful = 0
+        self._wait = float(self.params.after)
 
     def due(self, estimate: PoseEstimate) -> bool:
-        """Count this frame's estimate; True (and the counts restart) once the doubtful frames, less the others, are
-        enough, or the tracked frames since the lock or the last re-check are."""
+        """Count this frame's estimate; True (and the count restarts) once the doubtful frames, less the others, are enough."""
         quality = track_quality(estimate.cues) if estimate.cues else 0.0  # a rejected frame has none
         doubtful = estimate.state == "tracking" and quality < self.params.below
         self._doubtful = self._doubtful + 1 if doubtful else max(0, self._doubtful - 1)
-        self._followed += estimate.state == "tracking"
-        if self._doubtful < self._wait and self._followed < self._period:
+        if self._doubtful < self._wait:
             return False
-        self._doubtful, self._followed = 0, 0
+        self._doubtful = 0
         return True
 
     def verdict(self, view: FrameView, T_tracked: NDArray[np.float64], found: Detection) -> Verdict:
@@ -100,7 +94,6 @@ class Recheck:
     def stood(self) -> None:
         """A re-check left the track standing: the next one waits twice as long (the back-off)."""
         self._wait *= self.params.backoff
-        self._period *= self.params.backoff
 
 
 @dataclass(frozen=True)

@@ -36,9 +36,11 @@ class RivalParams:
     every: int = 5  # tracked frames between comparisons (the viewpoint must change between them to tell anything new)
     wins: int = 3  # consecutive comparisons a rival must win...
     margin: float = 0.02  # ...each by at least this score
-    # A comparison in which no pose scores this much tells nothing (the arm across the object, a flash of light on the
-    # haze) and counts neither way.
-    min_score: float = 0.8
+    # A comparison in which no pose scores this much tells nothing (a flash of light on the haze, the object nearly gone)
+    # and counts neither way. Not higher: while the arm crosses the object, every pose scores lower, but a twin whose
+    # whole outline fits equally well often differs in the part left in view (docs/decisions.md: "Rivals followed
+    # through the approach").
+    min_score: float = 0.5
     # A rival this far behind the track in a comparison is given up: the view has ruled it out.
     given_up_below: float = 0.15
 

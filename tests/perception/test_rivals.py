@@ -23,7 +23,7 @@ camera_rate_hz: 10
 distance_m: [0.7, 1.4]
 arm_occlusion: [0.0, 0.0]
 """
-NO_RECHECK = RecheckParams(after=10**6, every=10**6)  # the rivals alone
+NO_RECHECK = RecheckParams(after=10**6)  # the rivals alone
 
 
 @pytest.fixture(scope="module")
@@ -66,8 +66,8 @@ def test_a_twin_lock_stays_without_its_rivals_and_is_won_back_with_them(approach
     assert np.all(confidences[wrong] < 0.5), f"confidences while wrong: {np.round(confidences[wrong], 2)}"
 
 
-def test_with_the_periodic_recheck_too_the_twin_lock_is_won_back(approached_rock):
-    """The default tracker: the re-check due after 15 tracked frames falls on a comparison's frame, and both run."""
+def test_the_default_tracker_wins_the_twin_lock_back(approached_rock):
+    """With the re-check of a doubtful track as well (a wrong lock's quality may fall low enough for one)."""
     rig, model, samples = approached_rock
     errors, confidences = _errors_after_a_twin_lock(Tracker(rig, model), samples, model)
     assert np.all(errors[-4:] < 5), f"rotation errors: {np.round(errors)}"
