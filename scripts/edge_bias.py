@@ -61,9 +61,7 @@ def measure(matrix: Path, stride: int) -> list[dict]:
                 T_rect_obj = T_rect_cam @ sample.gt["left"][0].T_cam_obj
                 if tracker.optimizer.too_near_camera(T_rect_obj):
                     continue
-                frame = sample.live_frame()
-                masks = tracker.masker.masks(frame.joint_names, frame.joint_angles) if tracker.masker else None
-                view = FrameView(tracker.rectifier.pair(frame.rgb), masks, tracker.geometry, tracker.stereo, tracker.preprocessor)
+                view = _view(tracker, sample)
                 rois = tracker.geometry.rois(T_rect_obj)
                 for side, P in tracker.optimizer.projections.items():
                     contour = tracker.body.contour(T_rect_obj, P, tracker.size)
@@ -79,14 +77,20 @@ def measure(matrix: Path, stride: int) -> list[dict]:
     return rows
 
 
+def _view(tracker: Tracker, sample) -> FrameView:
+    """A sample's frame as the tracker's parts read it: rectified, its arm masked from the recorded joint angles."""
+    frame = sample.live_frame()
+    masks = tracker.masker.masks(frame.joint_names, frame.joint_angles) if tracker.masker else None
+    return FrameView(tracker.rectifier.pair(frame.rgb), masks, tracker.geometry, tracker.stereo, tracker.preprocessor)
+
+
 def _learn(tracker: Tracker, sample, T_rect_cam) -> None:
     """The fused evidence's histograms learn one frame's true silhouettes."""
-    frame = sample.live_frame()
-    rectified = tracker.rectifier.pair(frame.rgb)
-    masks = tracker.masker.masks(frame.joint_names, frame.joint_angles) if tracker.masker else None
+    view = _view(tracker, sample)
     T_rect_obj = T_rect_cam @ sample.gt["left"][0].T_cam_obj
     for side, P in tracker.optimizer.projections.items():
-        tracker.evidence.update(side, rectified[side], tracker.body.silhouette(T_rect_obj, P, tracker.size), None if masks is None else masks[side])
+        excluded = None if view.masks is None else view.masks[side]
+        tracker.evidence.update(side, view.rectified[side], tracker.body.silhouette(T_rect_obj, P, tracker.size), excluded)
 
 
 def summary(rows: list[dict]) -> str:
