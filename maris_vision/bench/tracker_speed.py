@@ -41,10 +41,10 @@ def speed_text(scenes: int, tracking: list[float], init: list[float], stages: di
         "",
         f"- `process` while tracking: median **{np.median(tracking):.1f} ms**, p99 **{np.percentile(tracking, 99):.1f} ms** "
         f"over {len(tracking)} frames (targets <= 30 / <= 60 ms); "
-        + (f"{len(stages['recheck'])} of them re-checked the track with the detector (the re-check itself {np.max(stages['recheck']):.0f} ms at most)."
-           if "recheck" in stages else "none of them re-checked the track with the detector."),
+        + (f"{len(stages['recheck'])} of them re-checked a doubtful track with the detector (the re-check itself {np.max(stages['recheck']):.0f} ms at most)."
+           if "recheck" in stages else "none of them re-checked a doubtful track with the detector."),
         f"- initialisation from nothing (detection frames): median **{np.median(init):.0f} ms**, max {np.max(init):.0f} ms "
-        f"over {len(init)} (target <= 300 ms).",
+        f"over {len(init)} (target <= 150 ms median, issue 23).",
         f"- this VM's speed at the time: a fixed one-thread workload (OpenCV blur, numpy exp/log, a torch convolution; "
         f"`reference_workload_ms`) took {reference_before:.2f} ms before and {reference_after:.2f} ms after the timing. "
         "This machine's speed drifts by up to a third within an hour: compare speed figures from different runs only with this beside them.",

@@ -94,9 +94,9 @@ def test_segnet_text_lists_the_water_classes_it_has(tmp_path):
 def test_speed_text_with_and_without_rechecks():
     stages = {"segnet": [5.0, 7.0], "recheck": [90.0]}
     text = speed_text(4, [20.0, 24.0], [110.0, 130.0], stages, (3.57, 3.54))
-    assert "median **22.0 ms**" in text and "1 of them re-checked the track with the detector (the re-check itself 90 ms at most)." in text
+    assert "median **22.0 ms**" in text and "1 of them re-checked a doubtful track with the detector (the re-check itself 90 ms at most)." in text
     assert "took 3.57 ms before and 3.54 ms after the timing" in text and "| segnet | 6.0 | 7.0 |" in text
-    assert "none of them re-checked the track" in speed_text(4, [20.0], [110.0], {"segnet": [5.0]}, (3.5, 3.5))
+    assert "none of them re-checked a doubtful track" in speed_text(4, [20.0], [110.0], {"segnet": [5.0]}, (3.5, 3.5))
 
 
 def test_service_texts():
