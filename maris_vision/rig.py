@@ -80,6 +80,11 @@ class StereoRig:
         return self.T_vehicle_cam_left @ invert_T(self.T_cam_right_cam_left)
 
     @property
+    def T_rect_cam_left(self) -> NDArray[np.float64]:
+        """Left optical frame to the rectified left frame (the rotation R1; both share the optical centre)."""
+        return make_T(self.R1, np.zeros(3))
+
+    @property
     def baseline_m(self) -> float:
         """Distance between the two optical centres."""
         return float(np.linalg.norm(self.T))

@@ -27,7 +27,6 @@ from maris_vision.bench.timing import one_thread
 from maris_vision.datasets.bop import BopStereoDataset
 from maris_vision.datasets.matrix import CELL_SPEC
 from maris_vision.datasets.spec import load_spec
-from maris_vision.geometry import make_T
 from maris_vision.perception.evidence import Evidence, FusedEvidence
 from maris_vision.perception.modalities.region import RegionModality
 from maris_vision.perception.segnet import ROI_INPUT
@@ -50,7 +49,7 @@ def measure(matrix: Path, stride: int) -> list[dict]:
             tracker = Tracker(dataset.rig(), dataset.model(gt.obj_id))
             if not isinstance(tracker.evidence, FusedEvidence):
                 raise SystemExit("the tracker's default evidence is no longer the fused one: update this script")
-            T_rect_cam = make_T(tracker.rig.R1, np.zeros(3))
+            T_rect_cam = tracker.rig.T_rect_cam_left
             region = {m.side: m for m in tracker.optimizer.modalities if isinstance(m, RegionModality)}
             providers: dict[str, Evidence] = {"network": tracker.detector.evidence, "fused": tracker.evidence}
             for k in range(stride, len(samples), stride):

@@ -18,7 +18,6 @@ from tqdm import tqdm
 from maris_vision.datasets.bop import BopStereoDataset
 from maris_vision.datasets.evaluate import one_split
 from maris_vision.errors import MarisError
-from maris_vision.geometry import make_T
 from maris_vision.perception.overlay import draw_outline, estimate_colour, tint_mask
 from maris_vision.perception.rectify import Rectifier
 from maris_vision.perception.tracker import Tracker, TrackerConfig
@@ -37,7 +36,7 @@ def track_scene(dataset_dir: str | Path, scene: int, video: str | Path, config: 
     frames = list(dataset.frames(scene))
     model = dataset.model(frames[0].gt["left"][0].obj_id)
     tracker = Tracker(rig, model, config=config)
-    T_rect_cam = make_T(rig.R1, np.zeros(3))
+    T_rect_cam = rig.T_rect_cam_left
     w, h = rig.size
     rectifier = Rectifier(rig)
     Path(video).parent.mkdir(parents=True, exist_ok=True)

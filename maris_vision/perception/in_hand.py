@@ -85,7 +85,7 @@ class InHand:
     def __init__(self, rig: StereoRig, robot: UVMSModel, body: Body, params: InHandParams = InHandParams()):
         """The rectified left frame's pose on the vehicle, for placing the hand from the joint angles."""
         self.robot, self.body, self.params = robot, body, params
-        self._T_rect_vehicle = make_T(rig.R1, np.zeros(3)) @ invert_T(rig.T_vehicle_cam_left)
+        self._T_rect_vehicle = rig.T_rect_cam_left @ invert_T(rig.T_vehicle_cam_left)
         self._q = robot.q_from_state(np.eye(4), {})
         self.prior = np.diag([params.prior_rotation] * 3 + [params.prior_translation] * 3)  # (omega, v), the optimizer's twist order
         self.reset()

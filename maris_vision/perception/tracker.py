@@ -114,7 +114,7 @@ class Tracker:
         self.size = rig.size
         projections = {"left": rig.P1, "right": rig.P2}
         self.rectifier = Rectifier(rig)
-        self._T_rect_cam = make_T(rig.R1, np.zeros(3))
+        self._T_rect_cam = rig.T_rect_cam_left
         self.geometry = RoiGeometry(self.body, projections, self.size, config.roi_growth, config.roi_pad_px)
         self.masker = ArmMasker(rig, self.robot) if config.arm_mask else None
         segnet = SegnetEvidence(weights)

@@ -47,7 +47,7 @@ from foxglove.messages import (
 
 from maris_vision.errors import MarisError
 from maris_vision.estimate import PoseEstimate
-from maris_vision.geometry import make_T, quat_xyzw_from_matrix
+from maris_vision.geometry import quat_xyzw_from_matrix
 from maris_vision.perception.arm_mask import ArmMasker
 from maris_vision.perception.frame import LiveFrame
 from maris_vision.perception.overlay import draw_outline, estimate_colour, tint_mask
@@ -85,7 +85,7 @@ class Recorder:
                 raise MarisError(f"cannot start the Foxglove bridge on {foxglove_host}:{foxglove_port}: {exc}") from None
         self._channels()
         self._rectifier = Rectifier(rig)
-        self._T_rect_cam = make_T(rig.R1, np.zeros(3))
+        self._T_rect_cam = rig.T_rect_cam_left
         self._masker = ArmMasker(rig, UVMSModel())  # its own robot model: Pinocchio data is not shared across threads
         self._queue: queue.Queue = queue.Queue(maxsize=QUEUE_FRAMES)
         self._object_sent: str | None = None

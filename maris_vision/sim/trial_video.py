@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 
 from maris_vision.errors import MarisError
-from maris_vision.geometry import invert_T, make_T
+from maris_vision.geometry import invert_T
 from maris_vision.perception.body import Body
 from maris_vision.perception.overlay import draw_outline, estimate_colour
 from maris_vision.perception.rectify import Rectifier
@@ -40,7 +40,7 @@ class TrialVideo:
         self.camera.distance, self.camera.azimuth, self.camera.elevation = 4.0, 135.0, -25.0
         self.body = Body(trial.model_obj)
         self.rectifier = Rectifier(trial.rig)
-        self.T_rect_cam = make_T(trial.rig.R1, np.zeros(3))
+        self.T_rect_cam = trial.rig.T_rect_cam_left
 
     def add(self, frame, answer, output) -> None:
         """One video frame from this camera tick."""

@@ -37,7 +37,7 @@ def render_at_range(placement: ObjectPlacement, water: str, range_m: float, slid
     set_joint_angles(model, data, dict(STOWED_POSTURE) | OPEN_FINGERS)
     frame = renderer.render(data)
     renderer.close()
-    T_rect_obj = make_T(rig.R1, np.zeros(3)) @ invert_T(frame.camera("left").T_world_cam) @ T_world_obj
+    T_rect_obj = rig.T_rect_cam_left @ invert_T(frame.camera("left").T_world_cam) @ T_world_obj
     return rig, T_rect_obj, Rectifier(rig).pair({side: frame.camera(side).rgb for side in SIDES})
 
 

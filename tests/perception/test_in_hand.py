@@ -33,7 +33,7 @@ def angles(j1: float, arm=REACH, j2: float = 0.0):
 def hand_in_rect(rig, robot, arm) -> np.ndarray:
     """The grasp frame in the rectified left frame, computed here from the robot model and the rig."""
     robot.forward(robot.q_from_state(np.eye(4), dict(zip(ARM_JOINTS, arm))))
-    return make_T(rig.R1, np.zeros(3)) @ invert_T(rig.T_vehicle_cam_left) @ robot.T_world_frame("grasp")
+    return rig.T_rect_cam_left @ invert_T(rig.T_vehicle_cam_left) @ robot.T_world_frame("grasp")
 
 
 def in_the_hand(rig, robot, arm=REACH) -> np.ndarray:
